@@ -1,0 +1,20 @@
+core_sources = files(
+  'stableflow/border.cpp',
+  'stableflow/frame_clock.cpp',
+  'stableflow/gaussian_window.cpp',
+  'stableflow/motion_estimator.cpp',
+  'stableflow/shake.cpp',
+  'stableflow/spring_damper.cpp',
+  'stableflow/stabilizer.cpp',
+  'stableflow/warper.cpp',
+)
+
+# The algorithm core: OpenCV only, no GStreamer types.
+stableflow_core = static_library('stableflow-core', core_sources,
+  dependencies : opencv_dep,
+  pic : true)
+
+stableflow_core_dep = declare_dependency(
+  link_with : stableflow_core,
+  include_directories : include_directories('.'),
+  dependencies : opencv_dep)

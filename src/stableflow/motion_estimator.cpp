@@ -1,0 +1,147 @@
+#include "motion_estimator.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <algorithm>
+#include <cmath>
+
+namespace stableflow {
+
+namespace {
+
+constexpr int kPyramidLevels = 3;
+const cv::Size kLkWindow(21, 21);
+
+cv::Point2f frame_centre(const cv::Size& size) {
+  return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
+}
+
+}  // namespace
+
+LkMotionEstimator::LkMotionEstimator(const LkEstimatorSettings& settings)
+    : settings_(settings) {}
+
+void LkMotionEstimator::reset() {
+  previous_.release();
+  previous_corners_.clear();
+}
+
+void LkMotionEstimator::detect_corners(const cv::Mat& gray) {
+  // Spread the corners: a minimum distance relative to the image keeps them
+  // from clustering on one textured object, which RANSAC would then follow.
+  const double min_distance =
+      std::max(4.0, std::min(gray.cols, gray.rows) / 40.0);
+  previous_corners_.clear();
+  if (gray.cols < 8 || gray.rows < 8) return;
+  cv::goodFeaturesToTrack(gray, previous_corners_, settings_.max_features,
+                          settings_.quality, min_distance);
+}
+
+MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
+  MotionEstimate result;
+  if (!previous_.empty() && previous_.size() == gray.size() &&
+      previous_corners_.size() >= 3) {
+    const cv::TermCriteria criteria(
+        cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
+    cv::calcOpticalFlowPyrLK(previous_, gray, previous_corners_, tracked_,
+                             status_, errors_, kLkWindow, kPyramidLevels,
+                             criteria);
+    cv::calcOpticalFlowPyrLK(gray, previous_, tracked_, back_tracked_,
+                             back_status_, errors_, kLkWindow,
+                             kPyramidLevels, criteria);
+    from_.clear();
+    to_.clear();
+    const double max_fb2 = settings_.fb_max_error * settings_.fb_max_error;
+    for (size_t i = 0; i < previous_corners_.size(); ++i) {
+      if (!status_[i] || !back_status_[i]) continue;
+      const cv::Point2f d = back_tracked_[i] - previous_corners_[i];
+      if (d.dot(d) > max_fb2) continue;
+      from_.push_back(previous_corners_[i]);
+      to_.push_back(tracked_[i]);
+    }
+    result = fit_similarity(from_, to_, gray.size(), settings_.model,
+                            settings_.ransac_threshold,
+                            settings_.min_inliers);
+  }
+  gray.copyTo(previous_);
+  detect_corners(previous_);
+  return result;
+}
+
+MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
+                              const std::vector<cv::Point2f>& to,
+                              const cv::Size& size, MotionModel model,
+                              double ransac_threshold, int min_inliers) {
+  MotionEstimate result;
+  result.features = static_cast<int>(from.size());
+  if (from.size() < 3 || from.size() != to.size()) return result;
+
+  // Centre the coordinates so that the fitted translation is the motion of
+  // the frame centre and the rotation is about it, as the warp applies it.
+  const cv::Point2f c = frame_centre(size);
+  std::vector<cv::Point2f> a(from.size()), b(to.size());
+  for (size_t i = 0; i < from.size(); ++i) {
+    a[i] = from[i] - c;
+    b[i] = to[i] - c;
+  }
+  std::vector<unsigned char> inlier_mask;
+  const cv::Mat m = cv::estimateAffinePartial2D(
+      a, b, inlier_mask, cv::RANSAC, ransac_threshold, 2000, 0.995, 10);
+  if (m.empty()) return result;
+  result.inliers = cv::countNonZero(inlier_mask);
+  if (result.inliers < min_inliers) return result;
+
+  const double ca = m.at<double>(0, 0), sa = m.at<double>(1, 0);
+  if (!std::isfinite(ca) || !std::isfinite(sa)) return result;
+  Similarity& motion = result.motion;
+  if (model == MotionModel::kTranslation) {
+    // Translation alone: the mean displacement of the RANSAC inliers.
+    double sx = 0, sy = 0;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (!inlier_mask[i]) continue;
+      sx += b[i].x - a[i].x;
+      sy += b[i].y - a[i].y;
+    }
+    motion.dx = sx / result.inliers;
+    motion.dy = sy / result.inliers;
+  } else {
+    motion.dx = m.at<double>(0, 2);
+    motion.dy = m.at<double>(1, 2);
+    motion.angle = std::atan2(sa, ca);
+    if (model == MotionModel::kSimilarity)
+      motion.log_scale = std::log(std::hypot(ca, sa));
+  }
+  result.valid = true;
+  return result;
+}
+
+double make_analysis_image(const cv::Mat& plane, PixelOrder order,
+                           int analysis_width, cv::Mat& scratch,
+                           cv::Mat& gray) {
+  double factor = 1.0;
+  const cv::Mat* source = &plane;
+  if (analysis_width > 0 && plane.cols > analysis_width) {
+    factor = static_cast<double>(plane.cols) / analysis_width;
+    const int height =
+        std::max(1, static_cast<int>(std::lround(plane.rows / factor)));
+    // INTER_AREA averages: it anti-aliases and lowers noise at the same time.
+    cv::resize(plane, scratch, cv::Size(analysis_width, height), 0, 0,
+               cv::INTER_AREA);
+    // The height is rounded, so the vertical factor differs slightly; use the
+    // horizontal one (the error is under half an analysis pixel over the frame).
+    source = &scratch;
+  }
+  switch (order) {
+    case PixelOrder::kGray:
+      gray = *source;  // a header only: the estimator copies what it keeps
+      break;
+    case PixelOrder::kRGB: cv::cvtColor(*source, gray, cv::COLOR_RGB2GRAY); break;
+    case PixelOrder::kBGR: cv::cvtColor(*source, gray, cv::COLOR_BGR2GRAY); break;
+    case PixelOrder::kRGBA: cv::cvtColor(*source, gray, cv::COLOR_RGBA2GRAY); break;
+    case PixelOrder::kBGRA: cv::cvtColor(*source, gray, cv::COLOR_BGRA2GRAY); break;
+  }
+  return factor;
+}
+
+}  // namespace stableflow

@@ -1,0 +1,68 @@
+// Frame-to-frame motion estimation: corners, pyramidal Lucas-Kanade with a
+// forward-backward check, and RANSAC fitting of a similarity transform.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "types.h"
+
+namespace stableflow {
+
+// One job: given consecutive gray analysis images, say how the camera moved.
+class MotionEstimator {
+ public:
+  virtual ~MotionEstimator() = default;
+  // Motion from the previously given image to this one, in the pixels of
+  // the images given.  The first image after reset() yields an invalid
+  // estimate (there is nothing to compare it with).
+  virtual MotionEstimate estimate(const cv::Mat& gray) = 0;
+  virtual void reset() = 0;
+};
+
+struct LkEstimatorSettings {
+  int max_features = 200;     // corners asked of goodFeaturesToTrack
+  double quality = 0.01;      // corner quality relative to the best corner
+  int min_inliers = 10;       // fewer RANSAC inliers: motion unknown
+  double fb_max_error = 1.0;  // forward-backward disagreement allowed, px
+  double ransac_threshold = 1.5;  // reprojection error of an inlier, px
+  MotionModel model = MotionModel::kRigid;
+};
+
+class LkMotionEstimator final : public MotionEstimator {
+ public:
+  explicit LkMotionEstimator(const LkEstimatorSettings& settings = {});
+  void configure(const LkEstimatorSettings& settings) { settings_ = settings; }
+  MotionEstimate estimate(const cv::Mat& gray) override;
+  void reset() override;
+
+ private:
+  void detect_corners(const cv::Mat& gray);
+  MotionEstimate fit_motion(const cv::Size& size) const;
+
+  LkEstimatorSettings settings_;
+  cv::Mat previous_;
+  std::vector<cv::Point2f> previous_corners_;
+  // Scratch kept between calls so that steady state allocates nothing.
+  std::vector<cv::Point2f> tracked_, back_tracked_;
+  std::vector<unsigned char> status_, back_status_;
+  std::vector<float> errors_;
+  std::vector<cv::Point2f> from_, to_;
+};
+
+// Fits a similarity between point sets (centred on the frame) with RANSAC
+// and reduces it to the given motion model.  Exposed for tests and tools.
+MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
+                              const std::vector<cv::Point2f>& to,
+                              const cv::Size& size, MotionModel model,
+                              double ransac_threshold, int min_inliers);
+
+// Turns one plane of a frame into the gray analysis image: downscaled to at
+// most analysis_width pixels wide (never upscaled), then converted to gray
+// if it has colour.  Returns the factor from analysis pixels to frame pixels.
+enum class PixelOrder { kGray, kRGB, kBGR, kRGBA, kBGRA };
+double make_analysis_image(const cv::Mat& plane, PixelOrder order,
+                           int analysis_width, cv::Mat& scratch,
+                           cv::Mat& gray);
+
+}  // namespace stableflow

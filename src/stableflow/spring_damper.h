@@ -1,0 +1,69 @@
+// First pass: the virtual camera as a unit mass on a critically damped
+// spring, pulled along by the measured camera path.
+#pragma once
+
+#include "types.h"
+
+namespace stableflow {
+
+// What the damper pushes against.  See docs/algorithm.md for the equations.
+enum class DamperAnchor {
+  kPath,  // relative velocity to the path: follows pans with no lag
+  kRest,  // absolute velocity: smoother, but trails any steady motion
+};
+
+// One axis.  State: position x and velocity v of the virtual camera; input:
+// the measured path p(t), linear between two frames.  With m = 1 and
+// c = 2 sqrt(k) (damping ratio 1):
+//   anchor kPath: x'' = k (p - x) + c (p' - x')
+//   anchor kRest: x'' = k (p - x) - c x'
+// Time is in seconds, so k is in 1/s^2 and the undamped natural frequency is
+// sqrt(k) rad/s whatever the frame rate.
+class SpringDamperAxis {
+ public:
+  void reset(double position) {
+    x_ = position;
+    v_ = 0.0;
+  }
+  // Advances by dt seconds while the path moves linearly from its previous
+  // value to `path`.  Returns the new position.
+  double advance(double path_before, double path, double dt, double k,
+                 DamperAnchor anchor);
+  double position() const { return x_; }
+  double velocity() const { return v_; }
+
+  // Substeps used for a step of dt at spring constant k: enough that
+  // sqrt(k) * h stays small, where RK4's error is far below 1e-4 of the
+  // motion (see docs/algorithm.md).
+  static int substeps(double dt, double k);
+
+ private:
+  double x_ = 0.0;
+  double v_ = 0.0;
+};
+
+struct SpringSettings {
+  double k = 1.9;           // translation and scale, 1/s^2
+  double k_rotation = 1.9;  // rotation, 1/s^2
+  DamperAnchor anchor = DamperAnchor::kRest;
+};
+
+// The four axes of a Similarity path together.
+class SpringDamperPath {
+ public:
+  void reset(const Similarity& start);
+  Similarity advance(const Similarity& path, double dt,
+                     const SpringSettings& settings);
+  bool started() const { return started_; }
+
+ private:
+  SpringDamperAxis x_, y_, angle_, scale_;
+  Similarity last_path_;
+  bool started_ = false;
+};
+
+// Largest spring constant the element accepts; the integrator is tested
+// there.
+constexpr double kMaxSpringConstant = 1000.0;
+
+}  // namespace stableflow

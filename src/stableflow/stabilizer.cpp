@@ -1,0 +1,136 @@
+#include "stabilizer.h"
+
+#include <chrono>
+
+#include "gaussian_window.h"
+
+namespace stableflow {
+
+namespace {
+
+LkEstimatorSettings estimator_settings_from(const StabilizerSettings& s) {
+  LkEstimatorSettings e;
+  e.max_features = s.max_features;
+  e.model = s.model;
+  return e;
+}
+
+}  // namespace
+
+Stabilizer::Stabilizer(int width, int height,
+                       const StabilizerSettings& settings,
+                       std::unique_ptr<MotionEstimator> estimator)
+    : width_(width),
+      height_(height),
+      settings_(settings),
+      radius_(settings.radius()),
+      weights_(gaussian_weights(radius_, settings.sigma)),
+      estimator_(std::move(estimator)),
+      estimator_settings_(estimator_settings_from(settings)) {
+  if (!estimator_)
+    estimator_ = std::make_unique<LkMotionEstimator>(estimator_settings_);
+}
+
+void Stabilizer::update_settings(const StabilizerSettings& settings) {
+  const bool sigma_changed = settings.sigma != settings_.sigma;
+  settings_ = settings;
+  if (sigma_changed) weights_ = gaussian_weights(radius_, settings_.sigma);
+  const LkEstimatorSettings e = estimator_settings_from(settings_);
+  if (e.max_features != estimator_settings_.max_features ||
+      e.model != estimator_settings_.model) {
+    estimator_settings_ = e;
+    if (auto* lk = dynamic_cast<LkMotionEstimator*>(estimator_.get()))
+      lk->configure(e);
+  }
+}
+
+void Stabilizer::reset() {
+  estimator_->reset();
+  clock_.reset();
+  physics_ = SpringDamperPath();
+  measured_path_ = Similarity();
+  next_index_ = 0;
+  frames_.clear();
+  popped_in_history_ = 0;
+  radius_ = settings_.radius();
+  weights_ = gaussian_weights(radius_, settings_.sigma);
+}
+
+void Stabilizer::push(const AnalysisInput& input,
+                      std::optional<double> timestamp, bool discontinuous) {
+  FrameResult r;
+  r.index = next_index_++;
+
+  const auto start = std::chrono::steady_clock::now();
+  const double factor =
+      make_analysis_image(input.plane, input.order, settings_.analysis_width,
+                          resize_scratch_, gray_);
+  if (discontinuous) estimator_->reset();
+  r.estimate = estimator_->estimate(gray_);
+  r.estimate_seconds = std::chrono::duration<double>(
+                           std::chrono::steady_clock::now() - start)
+                           .count();
+  if (r.estimate.valid) {
+    r.estimate.motion.dx *= factor;
+    r.estimate.motion.dy *= factor;
+  } else {
+    // Motion unknown: hold the path rather than guess (a jump in the path
+    // would become a jump in the output).
+    r.estimate.motion = Similarity();
+  }
+
+  measured_path_ = measured_path_ + r.estimate.motion;
+  r.measured_path = measured_path_;
+  const double dt = clock_.step(timestamp);
+  r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
+  frames_.push_back(r);
+}
+
+Similarity Stabilizer::smoothed_at(size_t position) const {
+  Similarity sum;
+  double weight_sum = 0.0;
+  const long p = static_cast<long>(position);
+  for (long j = -radius_; j <= radius_; ++j) {
+    const long q = p + j;
+    if (q < 0 || q >= static_cast<long>(frames_.size())) continue;
+    const double w = weights_[j + radius_];
+    sum = sum + frames_[q].physics_path * w;
+    weight_sum += w;
+  }
+  return sum * (1.0 / weight_sum);
+}
+
+std::optional<FrameResult> Stabilizer::pop(bool draining) {
+  const size_t position = popped_in_history_;
+  if (position >= frames_.size()) return std::nullopt;
+  const size_t ahead = frames_.size() - 1 - position;
+  if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
+
+  FrameResult& r = frames_[position];
+  r.smoothed_path = smoothed_at(position);
+  const CorrectionLimits limits =
+      correction_limits(width_, height_, settings_.max_shift,
+                        settings_.max_angle, settings_.model);
+  r.correction = bound_correction(r.smoothed_path - r.measured_path, limits);
+  r.zoom = zoom();
+  ++popped_in_history_;
+  FrameResult out = r;
+  trim_history();
+  return out;
+}
+
+void Stabilizer::trim_history() {
+  while (popped_in_history_ > static_cast<size_t>(radius_)) {
+    frames_.pop_front();
+    --popped_in_history_;
+  }
+}
+
+double Stabilizer::zoom() const {
+  if (settings_.border != BorderMode::kCrop) return 1.0;
+  return crop_zoom(correction_limits(width_, height_, settings_.max_shift,
+                                     settings_.max_angle, settings_.model),
+                   width_, height_);
+}
+
+}  // namespace stableflow

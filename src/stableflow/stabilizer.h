@@ -1,0 +1,95 @@
+// The stabilizer: estimation, both smoothing passes and the border policy,
+// composed behind a push/pop interface that fits a streaming element.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "border.h"
+#include "frame_clock.h"
+#include "motion_estimator.h"
+#include "spring_damper.h"
+#include "types.h"
+
+namespace stableflow {
+
+struct StabilizerSettings {
+  SpringSettings spring;
+  int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
+  double sigma = 4.0;        // its standard deviation, frames
+  BorderMode border = BorderMode::kCrop;
+  double max_shift = 0.06;   // < 1: fraction of the frame; >= 1: pixels
+  double max_angle = 1.5;    // degrees
+  int analysis_width = 480;  // pixels; 0 = full width
+  int max_features = 200;
+  MotionModel model = MotionModel::kRigid;
+
+  int radius() const { return window > 1 ? (window - 1) / 2 : 0; }
+};
+
+// A plane to estimate motion on: the luma plane of a YUV frame, the gray
+// frame, or a packed RGB frame.  Not owned; only read during push().
+struct AnalysisInput {
+  cv::Mat plane;
+  PixelOrder order = PixelOrder::kGray;
+};
+
+class Stabilizer {
+ public:
+  Stabilizer(int width, int height, const StabilizerSettings& settings,
+             std::unique_ptr<MotionEstimator> estimator = nullptr);
+
+  // Settings may change between frames; the window only through reset().
+  void update_settings(const StabilizerSettings& settings);
+  const StabilizerSettings& settings() const { return settings_; }
+
+  void set_nominal_frame_duration(std::optional<double> seconds) {
+    clock_.set_nominal_step(seconds);
+  }
+
+  // Adds the next frame.  `timestamp` in seconds, if known.  `discontinuous`
+  // says that this frame does not follow the previous one (a seek, lost
+  // frames): its motion is taken as unknown and the path held.
+  void push(const AnalysisInput& input, std::optional<double> timestamp,
+            bool discontinuous = false);
+
+  // The result for the oldest frame not yet popped, once the window ahead of
+  // it is full, or at once when draining (end of stream).
+  std::optional<FrameResult> pop(bool draining = false);
+
+  size_t pending() const { return frames_.size() - popped_in_history_; }
+  int delay_frames() const { return settings_.radius(); }
+
+  // Forgets every frame and the path: the next frame starts afresh.
+  void reset();
+
+  double zoom() const;
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ private:
+  Similarity smoothed_at(size_t position) const;
+  void trim_history();
+
+  int width_, height_;
+  StabilizerSettings settings_;
+  int radius_;  // fixed between resets
+  std::vector<double> weights_;
+  std::unique_ptr<MotionEstimator> estimator_;
+  LkEstimatorSettings estimator_settings_;
+  FrameClock clock_;
+  SpringDamperPath physics_;
+  Similarity measured_path_;
+  std::uint64_t next_index_ = 0;
+  // Frames still in the window: up to radius_ already popped (the past half
+  // of the next frame's window), then the ones not yet popped.
+  std::deque<FrameResult> frames_;
+  size_t popped_in_history_ = 0;
+  cv::Mat resize_scratch_, gray_;
+};
+
+}  // namespace stableflow

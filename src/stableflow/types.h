@@ -1,0 +1,63 @@
+// Plain value types shared by every stage of the stabilizer core.
+#pragma once
+
+#include <cstdint>
+
+namespace stableflow {
+
+// A similarity transform about the frame centre, in full-resolution pixels
+// and radians.  It is used for three things: the motion between two frames,
+// a point on a camera path (the sum of motions), and a correction.  Keeping
+// the four parameters separate (instead of a 2x3 matrix) lets each axis be
+// smoothed on its own and keeps every figure readable in logs and CSV rows.
+struct Similarity {
+  double dx = 0.0;         // horizontal translation, pixels (right is +)
+  double dy = 0.0;         // vertical translation, pixels (down is +)
+  double angle = 0.0;      // rotation, radians (clockwise on screen is +)
+  double log_scale = 0.0;  // natural log of the zoom factor
+
+  Similarity operator+(const Similarity& o) const {
+    return {dx + o.dx, dy + o.dy, angle + o.angle, log_scale + o.log_scale};
+  }
+  Similarity operator-(const Similarity& o) const {
+    return {dx - o.dx, dy - o.dy, angle - o.angle, log_scale - o.log_scale};
+  }
+  Similarity operator*(double f) const {
+    return {dx * f, dy * f, angle * f, log_scale * f};
+  }
+};
+
+enum class MotionModel {
+  kTranslation,  // dx, dy
+  kRigid,        // dx, dy, angle (the thesis' model)
+  kSimilarity,   // dx, dy, angle, scale
+};
+
+enum class BorderMode {
+  kBlack,      // uncovered pixels are black
+  kReplicate,  // uncovered pixels repeat the nearest edge pixel
+  kCrop,       // a fixed zoom large enough that no border can appear
+};
+
+// What the motion estimator found between the previous frame and this one.
+struct MotionEstimate {
+  Similarity motion;     // maps previous-frame points to this frame's points
+  int features = 0;      // corners tracked (after the forward-backward check)
+  int inliers = 0;       // RANSAC inliers: the confidence of the estimate
+  bool valid = false;    // false: too few inliers, motion unknown
+};
+
+// Everything the stabilizer decided about one frame, for the warp and for
+// applications that want per-frame figures.
+struct FrameResult {
+  std::uint64_t index = 0;   // 0-based frame number since the last reset
+  MotionEstimate estimate;   // motion from the previous frame to this one
+  Similarity measured_path;  // accumulated measured motion
+  Similarity physics_path;   // first pass: the spring-damper virtual camera
+  Similarity smoothed_path;  // second pass: Gaussian over the first pass
+  Similarity correction;     // applied to the frame (bounded)
+  double zoom = 1.0;         // extra zoom applied by the border policy
+  double estimate_seconds = 0.0;  // wall time spent estimating this frame
+};
+
+}  // namespace stableflow
