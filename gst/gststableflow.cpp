@@ -1,0 +1,800 @@
+/* StableFlow video stabilizer element.
+ * SPDX-License-Identifier: LGPL-2.1-or-later
+ */
+/**
+ * SECTION:element-stableflow
+ * @title: stableflow
+ *
+ * Removes camera shake from video in real time.  The camera's motion is
+ * measured between consecutive frames (corners tracked by pyramidal
+ * Lucas-Kanade, outliers rejected by RANSAC), a virtual camera follows the
+ * measured path on a critically damped spring (the first pass), a centred
+ * Gaussian over `window` frames smooths that (the second pass), and each
+ * frame is warped by the difference between the smoothed and the measured
+ * path.  Output lags input by (window - 1) / 2 frames, which the element
+ * reports in the LATENCY query; every input frame comes out once, in order,
+ * with its own timestamps.
+ *
+ * ## Example launch lines
+ * |[
+ * gst-launch-1.0 filesrc location=shaky.mp4 ! decodebin ! videoconvert ! stableflow ! videoconvert ! autovideosink
+ * ]| Stabilizes a file with the default settings.
+ * |[
+ * gst-launch-1.0 v4l2src ! videoconvert ! stableflow k=1.9 window=9 ! videoconvert ! autovideosink
+ * ]| A webcam with a shorter window (4 frames of delay).
+ */
+
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include "gststableflow.h"
+
+#include <deque>
+#include <memory>
+#include <optional>
+
+#include "format_planes.h"
+#include "stableflow/stabilizer.h"
+#include "stableflow/warper.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_stableflow_debug);
+#define GST_CAT_DEFAULT gst_stableflow_debug
+
+enum
+{
+  PROP_0,
+  PROP_K,
+  PROP_K_ROTATION,
+  PROP_DAMPING,
+  PROP_WINDOW,
+  PROP_SIGMA,
+  PROP_BORDER,
+  PROP_MAX_SHIFT,
+  PROP_MAX_ANGLE,
+  PROP_ANALYSIS_WIDTH,
+  PROP_MAX_FEATURES,
+  PROP_MOTION_MODEL,
+};
+
+#define DEFAULT_K 1.9
+#define DEFAULT_K_ROTATION 1.9
+#define DEFAULT_DAMPING GST_STABLEFLOW_DAMPING_REST
+#define DEFAULT_WINDOW 15
+#define DEFAULT_SIGMA 4.0
+#define DEFAULT_BORDER GST_STABLEFLOW_BORDER_CROP
+#define DEFAULT_MAX_SHIFT 0.06
+#define DEFAULT_MAX_ANGLE 1.5
+#define DEFAULT_ANALYSIS_WIDTH 480
+#define DEFAULT_MAX_FEATURES 200
+#define DEFAULT_MOTION_MODEL GST_STABLEFLOW_MOTION_RIGID
+
+#define MIN_K 0.01
+#define MAX_WINDOW 99
+
+/* The C++ state lives behind one pointer, created in init and deleted in
+ * finalize, so the GObject instance stays a plain C struct. */
+struct GstStableflowState
+{
+  std::unique_ptr < stableflow::Stabilizer > stabilizer;
+  std::deque < GstBuffer * >held;       /* input frames not yet output */
+  std::optional < stableflow::FrameResult > current;  /* being rendered */
+  GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
+  bool seen_first_buffer = false;
+
+  void drop_held ()
+  {
+    for (GstBuffer * b:held)
+      gst_buffer_unref (b);
+    held.clear ();
+  }
+};
+
+struct _GstStableflow
+{
+  GstVideoFilter parent;
+
+  /* properties, under the object lock */
+  gdouble k;
+  gdouble k_rotation;
+  GstStableflowDamping damping;
+  gint window;
+  gdouble sigma;
+  GstStableflowBorder border;
+  gdouble max_shift;
+  gdouble max_angle;
+  gint analysis_width;
+  gint max_features;
+  GstStableflowMotionModel motion_model;
+
+  GstStableflowState *state;
+};
+
+#define VIDEO_CAPS \
+  "video/x-raw, format = (string) " STABLEFLOW_VIDEO_FORMATS ", " \
+  "width = (int) [ 16, 32767 ], height = (int) [ 16, 32767 ], " \
+  "framerate = (fraction) [ 0/1, MAX ], " \
+  "interlace-mode = (string) progressive"
+
+static GstStaticPadTemplate gst_stableflow_src_template =
+GST_STATIC_PAD_TEMPLATE ("src", GST_PAD_SRC, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (VIDEO_CAPS));
+static GstStaticPadTemplate gst_stableflow_sink_template =
+GST_STATIC_PAD_TEMPLATE ("sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (VIDEO_CAPS));
+
+#define gst_stableflow_parent_class parent_class
+G_DEFINE_TYPE (GstStableflow, gst_stableflow, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (stableflow, "stableflow", GST_RANK_NONE,
+    GST_TYPE_STABLEFLOW);
+
+/* ---- enum types ---- */
+
+#define GST_TYPE_STABLEFLOW_BORDER (gst_stableflow_border_get_type ())
+static GType
+gst_stableflow_border_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_BORDER_BLACK, "Uncovered pixels are black", "black"},
+    {GST_STABLEFLOW_BORDER_REPLICATE,
+        "Uncovered pixels repeat the nearest edge pixel", "replicate"},
+    {GST_STABLEFLOW_BORDER_CROP,
+          "Fixed zoom that hides every border max-shift and max-angle allow",
+        "crop"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstStableflowBorder", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+#define GST_TYPE_STABLEFLOW_MOTION_MODEL (gst_stableflow_motion_model_get_type ())
+static GType
+gst_stableflow_motion_model_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_MOTION_TRANSLATION, "Translation only", "translation"},
+    {GST_STABLEFLOW_MOTION_RIGID, "Translation and rotation", "rigid"},
+    {GST_STABLEFLOW_MOTION_SIMILARITY, "Translation, rotation and scale",
+        "similarity"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstStableflowMotionModel", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+#define GST_TYPE_STABLEFLOW_DAMPING (gst_stableflow_damping_get_type ())
+static GType
+gst_stableflow_damping_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_DAMPING_PATH,
+          "Damper resists motion relative to the measured path (follows pans)",
+        "path"},
+    {GST_STABLEFLOW_DAMPING_REST,
+          "Damper resists absolute motion (smoother, trails pans)",
+        "rest"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstStableflowDamping", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+/* ---- settings ---- */
+
+static gint
+odd_window (gint window)
+{
+  return (window % 2 == 0) ? window + 1 : window;
+}
+
+/* A consistent copy of the properties, taken under the lock once a frame. */
+static stableflow::StabilizerSettings
+gst_stableflow_snapshot (GstStableflow * self)
+{
+  stableflow::StabilizerSettings s;
+  GST_OBJECT_LOCK (self);
+  s.spring.k = self->k;
+  s.spring.k_rotation = self->k_rotation;
+  s.spring.anchor = self->damping == GST_STABLEFLOW_DAMPING_PATH ?
+      stableflow::DamperAnchor::kPath : stableflow::DamperAnchor::kRest;
+  s.window = odd_window (self->window);
+  s.sigma = self->sigma;
+  switch (self->border) {
+    case GST_STABLEFLOW_BORDER_BLACK:
+      s.border = stableflow::BorderMode::kBlack;
+      break;
+    case GST_STABLEFLOW_BORDER_REPLICATE:
+      s.border = stableflow::BorderMode::kReplicate;
+      break;
+    default:
+      s.border = stableflow::BorderMode::kCrop;
+      break;
+  }
+  s.max_shift = self->max_shift;
+  s.max_angle = self->max_angle;
+  s.analysis_width = self->analysis_width;
+  s.max_features = self->max_features;
+  switch (self->motion_model) {
+    case GST_STABLEFLOW_MOTION_TRANSLATION:
+      s.model = stableflow::MotionModel::kTranslation;
+      break;
+    case GST_STABLEFLOW_MOTION_SIMILARITY:
+      s.model = stableflow::MotionModel::kSimilarity;
+      break;
+    default:
+      s.model = stableflow::MotionModel::kRigid;
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+  return s;
+}
+
+/* ---- latency ---- */
+
+static GstClockTime
+gst_stableflow_frame_duration (GstStableflow * self)
+{
+  const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+  if (GST_VIDEO_INFO_FPS_N (info) > 0 && GST_VIDEO_INFO_FPS_D (info) > 0)
+    return gst_util_uint64_scale_int (GST_SECOND, GST_VIDEO_INFO_FPS_D (info),
+        GST_VIDEO_INFO_FPS_N (info));
+  /* Variable or unknown rate: assume the same 30 fps the physics falls back
+   * to (see docs/usage.md). */
+  return GST_SECOND / 30;
+}
+
+static GstClockTime
+gst_stableflow_latency (GstStableflow * self)
+{
+  GST_OBJECT_LOCK (self);
+  const gint radius = (odd_window (self->window) - 1) / 2;
+  GST_OBJECT_UNLOCK (self);
+  return radius * gst_stableflow_frame_duration (self);
+}
+
+static gboolean
+gst_stableflow_query (GstBaseTransform * trans, GstPadDirection direction,
+    GstQuery * query)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+
+  if (direction == GST_PAD_SRC && GST_QUERY_TYPE (query) == GST_QUERY_LATENCY) {
+    if (!GST_BASE_TRANSFORM_CLASS (parent_class)->query (trans, direction,
+            query))
+      return FALSE;
+    gboolean live;
+    GstClockTime min, max;
+    gst_query_parse_latency (query, &live, &min, &max);
+    const GstClockTime ours = gst_stableflow_latency (self);
+    min += ours;
+    if (GST_CLOCK_TIME_IS_VALID (max))
+      max += ours;
+    gst_query_set_latency (query, live, min, max);
+    GST_DEBUG_OBJECT (self, "latency: ours %" GST_TIME_FORMAT ", total min %"
+        GST_TIME_FORMAT, GST_TIME_ARGS (ours), GST_TIME_ARGS (min));
+    return TRUE;
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->query (trans, direction,
+      query);
+}
+
+/* ---- caps ---- */
+
+static gboolean
+gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
+    GstVideoInfo * in_info, G_GNUC_UNUSED GstCaps * outcaps,
+    GstVideoInfo * out_info)
+{
+  GstStableflow *self = GST_STABLEFLOW (filter);
+  GstStableflowState *st = self->state;
+
+  if (GST_VIDEO_INFO_FORMAT (in_info) != GST_VIDEO_INFO_FORMAT (out_info) ||
+      GST_VIDEO_INFO_WIDTH (in_info) != GST_VIDEO_INFO_WIDTH (out_info) ||
+      GST_VIDEO_INFO_HEIGHT (in_info) != GST_VIDEO_INFO_HEIGHT (out_info)) {
+    GST_ERROR_OBJECT (self, "input and output caps must match");
+    return FALSE;
+  }
+
+  /* Held frames were drained in sink_event before the new caps arrived. */
+  st->drop_held ();
+  st->current.reset ();
+  st->stabilizer = std::make_unique < stableflow::Stabilizer >
+      (GST_VIDEO_INFO_WIDTH (in_info), GST_VIDEO_INFO_HEIGHT (in_info),
+      gst_stableflow_snapshot (self));
+  st->seen_first_buffer = false;
+  if (GST_VIDEO_INFO_FPS_N (in_info) > 0 && GST_VIDEO_INFO_FPS_D (in_info) > 0)
+    st->stabilizer->set_nominal_frame_duration (
+        (double) GST_VIDEO_INFO_FPS_D (in_info) / GST_VIDEO_INFO_FPS_N (in_info));
+
+  /* filter->in_info is set after this returns: compute from in_info. */
+  GstClockTime frame = GST_SECOND / 30;
+  if (GST_VIDEO_INFO_FPS_N (in_info) > 0 && GST_VIDEO_INFO_FPS_D (in_info) > 0)
+    frame = gst_util_uint64_scale_int (GST_SECOND,
+        GST_VIDEO_INFO_FPS_D (in_info), GST_VIDEO_INFO_FPS_N (in_info));
+  const GstClockTime latency = st->stabilizer->delay_frames () * frame;
+  if (GST_CLOCK_TIME_IS_VALID (st->reported_latency) &&
+      latency != st->reported_latency) {
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_latency (GST_OBJECT (self)));
+  }
+  st->reported_latency = latency;
+
+  GST_INFO_OBJECT (self, "configured for %" GST_PTR_FORMAT ", delay %d frames",
+      incaps, st->stabilizer->delay_frames ());
+  return TRUE;
+}
+
+/* ---- streaming ---- */
+
+static GstFlowReturn
+gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
+    gboolean is_discont, GstBuffer * input)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  GstStableflowState *st = self->state;
+
+  GstFlowReturn ret =
+      GST_BASE_TRANSFORM_CLASS (parent_class)->submit_input_buffer (trans,
+      is_discont, input);
+  if (ret != GST_FLOW_OK)
+    return ret;
+  GstBuffer *buffer = trans->queued_buf;
+  trans->queued_buf = NULL;
+  if (buffer == NULL)
+    return GST_FLOW_OK;
+  if (!st->stabilizer) {
+    gst_buffer_unref (buffer);
+    return GST_FLOW_NOT_NEGOTIATED;
+  }
+
+  st->stabilizer->update_settings (gst_stableflow_snapshot (self));
+
+  std::optional < double >timestamp;
+  if (GST_BUFFER_PTS_IS_VALID (buffer))
+    timestamp = (double) GST_BUFFER_PTS (buffer) / GST_SECOND;
+  const bool discontinuous = st->seen_first_buffer &&
+      GST_BUFFER_FLAG_IS_SET (buffer, GST_BUFFER_FLAG_DISCONT);
+  st->seen_first_buffer = true;
+
+  GstVideoFrame frame;
+  stableflow::AnalysisInput input_plane;
+  GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+  const bool mapped = gst_video_frame_map (&frame, info, buffer, GST_MAP_READ);
+  if (mapped) {
+    input_plane.plane = stableflow_gst::plane_view (&frame, 0);
+    input_plane.order =
+        stableflow_gst::analysis_order (GST_VIDEO_INFO_FORMAT (info));
+  } else {
+    /* Too small or otherwise unmappable: it still goes through, unchanged
+     * (an empty plane means motion unknown). */
+    GST_WARNING_OBJECT (self, "could not map frame of %" G_GSIZE_FORMAT
+        " bytes; passing it on unchanged", gst_buffer_get_size (buffer));
+  }
+  st->stabilizer->push (input_plane, timestamp, discontinuous);
+  if (mapped)
+    gst_video_frame_unmap (&frame);
+
+  st->held.push_back (buffer);
+  return GST_FLOW_OK;
+}
+
+/* Renders the oldest held frame with `result` into a new output buffer. */
+static GstFlowReturn
+gst_stableflow_render (GstStableflow * self,
+    const stableflow::FrameResult & result, GstBuffer ** outbuf)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  GstBaseTransformClass *klass = GST_BASE_TRANSFORM_GET_CLASS (trans);
+  GstStableflowState *st = self->state;
+
+  GstBuffer *input = st->held.front ();
+  st->held.pop_front ();
+
+  /* A buffer that does not hold a whole frame goes on as it came. */
+  GstVideoFrame probe;
+  GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+  if (!gst_video_frame_map (&probe, info, input, GST_MAP_READ)) {
+    GST_WARNING_OBJECT (self, "frame cannot be mapped; passed unchanged");
+    *outbuf = input;
+    return GST_FLOW_OK;
+  }
+  gst_video_frame_unmap (&probe);
+
+  /* The base class allocates from the negotiated pool and copies PTS, DTS,
+   * duration, offsets, flags and metas from the input; GstVideoFilter's
+   * transform maps both frames and calls transform_frame. */
+  GstFlowReturn ret = klass->prepare_output_buffer (trans, input, outbuf);
+  if (ret == GST_FLOW_OK) {
+    st->current = result;
+    ret = klass->transform (trans, input, *outbuf);
+    st->current.reset ();
+    if (ret != GST_FLOW_OK) {
+      gst_buffer_unref (*outbuf);
+      *outbuf = NULL;
+    }
+  }
+  gst_buffer_unref (input);
+  return ret;
+}
+
+static GstFlowReturn
+gst_stableflow_generate_output (GstBaseTransform * trans, GstBuffer ** outbuf)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  GstStableflowState *st = self->state;
+
+  *outbuf = NULL;
+  if (!st->stabilizer || st->held.empty ())
+    return GST_FLOW_OK;
+  std::optional < stableflow::FrameResult > result = st->stabilizer->pop ();
+  if (!result)
+    return GST_FLOW_OK;         /* the window is still filling */
+  return gst_stableflow_render (self, *result, outbuf);
+}
+
+static GstFlowReturn
+gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
+    GstVideoFrame * out)
+{
+  GstStableflow *self = GST_STABLEFLOW (filter);
+  GstStableflowState *st = self->state;
+  const stableflow::FrameResult & r = *st->current;
+  const stableflow::BorderMode mode = st->stabilizer->settings ().border;
+  const cv::Size frame_size (GST_VIDEO_FRAME_WIDTH (in),
+      GST_VIDEO_FRAME_HEIGHT (in));
+
+  for (guint p = 0; p < GST_VIDEO_FRAME_N_PLANES (in); ++p) {
+    const cv::Mat src = stableflow_gst::plane_view (in, p);
+    cv::Mat dst = stableflow_gst::plane_view (out, p);
+    const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction, r.zoom,
+        frame_size, src.size ());
+    stableflow::warp_plane (src, dst, m, mode,
+        stableflow_gst::black_fill (in->info.finfo, p));
+  }
+  return GST_FLOW_OK;
+}
+
+/* Pushes every held frame downstream (end of stream, new caps, new
+ * segment): the last frames are smoothed over the frames that exist. */
+static GstFlowReturn
+gst_stableflow_drain (GstStableflow * self)
+{
+  GstStableflowState *st = self->state;
+  GstFlowReturn ret = GST_FLOW_OK;
+
+  if (!st->stabilizer)
+    return GST_FLOW_OK;
+  GST_DEBUG_OBJECT (self, "draining %zu frames", st->held.size ());
+  while (!st->held.empty ()) {
+    std::optional < stableflow::FrameResult > result =
+        st->stabilizer->pop (true);
+    if (!result)
+      break;
+    GstBuffer *outbuf = NULL;
+    ret = gst_stableflow_render (self, *result, &outbuf);
+    if (ret != GST_FLOW_OK)
+      break;
+    ret = gst_pad_push (GST_BASE_TRANSFORM_SRC_PAD (self), outbuf);
+    if (ret != GST_FLOW_OK)
+      break;
+  }
+  st->drop_held ();
+  st->stabilizer->reset ();
+  st->seen_first_buffer = false;
+  return ret;
+}
+
+static void
+gst_stableflow_flush (GstStableflow * self)
+{
+  GstStableflowState *st = self->state;
+  st->drop_held ();
+  if (st->stabilizer)
+    st->stabilizer->reset ();
+  st->seen_first_buffer = false;
+}
+
+static gboolean
+gst_stableflow_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_EOS:
+    case GST_EVENT_SEGMENT:
+    case GST_EVENT_CAPS:
+      /* Before the event goes on: frames held must come out ahead of it. */
+      if (!self->state->held.empty ())
+        gst_stableflow_drain (self);
+      break;
+    case GST_EVENT_FLUSH_STOP:
+      gst_stableflow_flush (self);
+      break;
+    default:
+      break;
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
+}
+
+static gboolean
+gst_stableflow_propose_allocation (GstBaseTransform * trans,
+    GstQuery * decide_query, GstQuery * query)
+{
+  if (!GST_BASE_TRANSFORM_CLASS (parent_class)->propose_allocation (trans,
+          decide_query, query))
+    return FALSE;
+
+  /* The window holds (window - 1) / 2 input buffers beyond the one being
+   * processed: ask upstream's pool for that many more, so that it does not
+   * starve while we hold them. */
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  GST_OBJECT_LOCK (self);
+  const guint extra = (odd_window (self->window) - 1) / 2 + 1;
+  GST_OBJECT_UNLOCK (self);
+  for (guint i = 0; i < gst_query_get_n_allocation_pools (query); ++i) {
+    GstBufferPool *pool = NULL;
+    guint size, min, max;
+    gst_query_parse_nth_allocation_pool (query, i, &pool, &size, &min, &max);
+    min += extra;
+    if (max != 0 && max < min)
+      max = min;
+    gst_query_set_nth_allocation_pool (query, i, pool, size, min, max);
+    if (pool)
+      gst_object_unref (pool);
+  }
+  if (gst_query_get_n_allocation_pools (query) == 0)
+    gst_query_add_allocation_pool (query, NULL,
+        GST_VIDEO_INFO_SIZE (&GST_VIDEO_FILTER (self)->in_info), extra, 0);
+  return TRUE;
+}
+
+static gboolean
+gst_stableflow_stop (GstBaseTransform * trans)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  self->state->drop_held ();
+  self->state->stabilizer.reset ();
+  self->state->reported_latency = GST_CLOCK_TIME_NONE;
+  return TRUE;
+}
+
+/* ---- properties ---- */
+
+static void
+gst_stableflow_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstStableflow *self = GST_STABLEFLOW (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_K:
+      self->k = g_value_get_double (value);
+      break;
+    case PROP_K_ROTATION:
+      self->k_rotation = g_value_get_double (value);
+      break;
+    case PROP_DAMPING:
+      self->damping = (GstStableflowDamping) g_value_get_enum (value);
+      break;
+    case PROP_WINDOW:
+      self->window = g_value_get_int (value);
+      break;
+    case PROP_SIGMA:
+      self->sigma = g_value_get_double (value);
+      break;
+    case PROP_BORDER:
+      self->border = (GstStableflowBorder) g_value_get_enum (value);
+      break;
+    case PROP_MAX_SHIFT:
+      self->max_shift = g_value_get_double (value);
+      break;
+    case PROP_MAX_ANGLE:
+      self->max_angle = g_value_get_double (value);
+      break;
+    case PROP_ANALYSIS_WIDTH:
+      self->analysis_width = g_value_get_int (value);
+      break;
+    case PROP_MAX_FEATURES:
+      self->max_features = g_value_get_int (value);
+      break;
+    case PROP_MOTION_MODEL:
+      self->motion_model = (GstStableflowMotionModel) g_value_get_enum (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstStableflow *self = GST_STABLEFLOW (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_K:
+      g_value_set_double (value, self->k);
+      break;
+    case PROP_K_ROTATION:
+      g_value_set_double (value, self->k_rotation);
+      break;
+    case PROP_DAMPING:
+      g_value_set_enum (value, self->damping);
+      break;
+    case PROP_WINDOW:
+      g_value_set_int (value, self->window);
+      break;
+    case PROP_SIGMA:
+      g_value_set_double (value, self->sigma);
+      break;
+    case PROP_BORDER:
+      g_value_set_enum (value, self->border);
+      break;
+    case PROP_MAX_SHIFT:
+      g_value_set_double (value, self->max_shift);
+      break;
+    case PROP_MAX_ANGLE:
+      g_value_set_double (value, self->max_angle);
+      break;
+    case PROP_ANALYSIS_WIDTH:
+      g_value_set_int (value, self->analysis_width);
+      break;
+    case PROP_MAX_FEATURES:
+      g_value_set_int (value, self->max_features);
+      break;
+    case PROP_MOTION_MODEL:
+      g_value_set_enum (value, self->motion_model);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_stableflow_finalize (GObject * object)
+{
+  GstStableflow *self = GST_STABLEFLOW (object);
+  self->state->drop_held ();
+  delete self->state;
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_stableflow_class_init (GstStableflowClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
+  const GParamFlags playing = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING);
+  const GParamFlags ready = (GParamFlags) (G_PARAM_READWRITE |
+      G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY);
+
+  GST_DEBUG_CATEGORY_INIT (gst_stableflow_debug, "stableflow", 0,
+      "StableFlow video stabilizer");
+
+  gobject_class->set_property = gst_stableflow_set_property;
+  gobject_class->get_property = gst_stableflow_get_property;
+  gobject_class->finalize = gst_stableflow_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_K,
+      g_param_spec_double ("k", "Spring constant",
+          "Stiffness of the spring tying the output to the camera path, in "
+          "1/s^2: larger follows the camera more closely (less smoothing), "
+          "smaller smooths more and lags more", MIN_K,
+          stableflow::kMaxSpringConstant, DEFAULT_K, playing));
+  g_object_class_install_property (gobject_class, PROP_K_ROTATION,
+      g_param_spec_double ("k-rotation", "Rotational spring constant",
+          "Stiffness of the rotational spring, in 1/s^2: larger follows "
+          "camera rotation more closely, smaller smooths it more", MIN_K,
+          stableflow::kMaxSpringConstant, DEFAULT_K_ROTATION, playing));
+  g_object_class_install_property (gobject_class, PROP_DAMPING,
+      g_param_spec_enum ("damping", "Damping",
+          "What the critically damped damper (c = 2 sqrt(k)) resists",
+          GST_TYPE_STABLEFLOW_DAMPING, DEFAULT_DAMPING, playing));
+  g_object_class_install_property (gobject_class, PROP_WINDOW,
+      g_param_spec_int ("window", "Window",
+          "Frames in the Gaussian second pass (odd; an even value is rounded "
+          "up). Output lags input by (window - 1) / 2 frames; 1 disables it",
+          1, MAX_WINDOW, DEFAULT_WINDOW, ready));
+  g_object_class_install_property (gobject_class, PROP_SIGMA,
+      g_param_spec_double ("sigma", "Sigma",
+          "Standard deviation of the Gaussian second pass, in frames: larger "
+          "smooths more within the window", 0.1, 100.0, DEFAULT_SIGMA,
+          playing));
+  g_object_class_install_property (gobject_class, PROP_BORDER,
+      g_param_spec_enum ("border", "Border",
+          "How the area a correction uncovers is filled",
+          GST_TYPE_STABLEFLOW_BORDER, DEFAULT_BORDER, playing));
+  g_object_class_install_property (gobject_class, PROP_MAX_SHIFT,
+      g_param_spec_double ("max-shift", "Maximum shift",
+          "Largest correction per axis: below 1 a fraction of the frame's "
+          "width and height, from 1 up in pixels", 0.0, 16384.0,
+          DEFAULT_MAX_SHIFT, playing));
+  g_object_class_install_property (gobject_class, PROP_MAX_ANGLE,
+      g_param_spec_double ("max-angle", "Maximum angle",
+          "Largest rotation correction, in degrees", 0.0, 45.0,
+          DEFAULT_MAX_ANGLE, playing));
+  g_object_class_install_property (gobject_class, PROP_ANALYSIS_WIDTH,
+      g_param_spec_int ("analysis-width", "Analysis width",
+          "Width in pixels of the downscaled image motion is estimated on "
+          "(0: full width). Smaller is faster, larger more precise", 0, 8192,
+          DEFAULT_ANALYSIS_WIDTH, playing));
+  g_object_class_install_property (gobject_class, PROP_MAX_FEATURES,
+      g_param_spec_int ("max-features", "Maximum features",
+          "Most corners tracked between frames", 10, 5000,
+          DEFAULT_MAX_FEATURES, playing));
+  g_object_class_install_property (gobject_class, PROP_MOTION_MODEL,
+      g_param_spec_enum ("motion-model", "Motion model",
+          "Camera motion estimated and corrected",
+          GST_TYPE_STABLEFLOW_MOTION_MODEL, DEFAULT_MOTION_MODEL, playing));
+
+  gst_element_class_set_static_metadata (element_class,
+      "StableFlow video stabilizer", "Filter/Effect/Video",
+      "Removes camera shake in real time with a critically damped "
+      "spring and a Gaussian low-pass on the camera path",
+      "StableFlow developers");
+  gst_element_class_add_static_pad_template (element_class,
+      &gst_stableflow_sink_template);
+  gst_element_class_add_static_pad_template (element_class,
+      &gst_stableflow_src_template);
+
+  trans_class->submit_input_buffer =
+      GST_DEBUG_FUNCPTR (gst_stableflow_submit_input_buffer);
+  trans_class->generate_output =
+      GST_DEBUG_FUNCPTR (gst_stableflow_generate_output);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_stableflow_sink_event);
+  trans_class->query = GST_DEBUG_FUNCPTR (gst_stableflow_query);
+  trans_class->propose_allocation =
+      GST_DEBUG_FUNCPTR (gst_stableflow_propose_allocation);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_stableflow_stop);
+  filter_class->set_info = GST_DEBUG_FUNCPTR (gst_stableflow_set_info);
+  filter_class->transform_frame =
+      GST_DEBUG_FUNCPTR (gst_stableflow_transform_frame);
+
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_BORDER, (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_MOTION_MODEL,
+      (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_DAMPING,
+      (GstPluginAPIFlags) 0);
+}
+
+static void
+gst_stableflow_init (GstStableflow * self)
+{
+  self->k = DEFAULT_K;
+  self->k_rotation = DEFAULT_K_ROTATION;
+  self->damping = DEFAULT_DAMPING;
+  self->window = DEFAULT_WINDOW;
+  self->sigma = DEFAULT_SIGMA;
+  self->border = DEFAULT_BORDER;
+  self->max_shift = DEFAULT_MAX_SHIFT;
+  self->max_angle = DEFAULT_MAX_ANGLE;
+  self->analysis_width = DEFAULT_ANALYSIS_WIDTH;
+  self->max_features = DEFAULT_MAX_FEATURES;
+  self->motion_model = DEFAULT_MOTION_MODEL;
+  self->state = new GstStableflowState ();
+
+  /* A frame dropped for QoS would break the chain of motion estimates and
+   * lose a frame; this element never drops (GstVideoFilter enables QoS). */
+  gst_base_transform_set_qos_enabled (GST_BASE_TRANSFORM (self), FALSE);
+}
