@@ -92,8 +92,9 @@ shake_meta_api_type (void)
 {
   static GType type = 0;
   if (g_once_init_enter (&type)) {
+    static const gchar *tags[] = { NULL };
     const GstMetaInfo *info =
-        gst_meta_register_custom (GST_SHAKE_META_NAME, NULL, NULL, NULL, NULL);
+        gst_meta_register_custom (GST_SHAKE_META_NAME, tags, NULL, NULL, NULL);
     g_once_init_leave (&type, info->api);
   }
   return type;

@@ -83,7 +83,7 @@ double ShakeGenerator::max_translation() const {
 }
 
 double ShakeGenerator::max_angle() const {
-  return kClip * settings_.rotation * kPi / 180.0;
+  return kClip * (settings_.rotation * kPi / 180.0);
 }
 
 }  // namespace stableflow

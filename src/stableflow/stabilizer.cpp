@@ -51,6 +51,7 @@ void Stabilizer::reset() {
   measured_path_ = Similarity();
   next_index_ = 0;
   frames_.clear();
+  physics_window_.clear();
   popped_in_history_ = 0;
   radius_ = settings_.radius();
   weights_ = gaussian_weights(radius_, settings_.sigma);
@@ -84,20 +85,7 @@ void Stabilizer::push(const AnalysisInput& input,
   const double dt = clock_.step(timestamp);
   r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
   frames_.push_back(r);
-}
-
-Similarity Stabilizer::smoothed_at(size_t position) const {
-  Similarity sum;
-  double weight_sum = 0.0;
-  const long p = static_cast<long>(position);
-  for (long j = -radius_; j <= radius_; ++j) {
-    const long q = p + j;
-    if (q < 0 || q >= static_cast<long>(frames_.size())) continue;
-    const double w = weights_[j + radius_];
-    sum = sum + frames_[q].physics_path * w;
-    weight_sum += w;
-  }
-  return sum * (1.0 / weight_sum);
+  physics_window_.push_back(r.physics_path);
 }
 
 std::optional<FrameResult> Stabilizer::pop(bool draining) {
@@ -107,7 +95,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
 
   FrameResult& r = frames_[position];
-  r.smoothed_path = smoothed_at(position);
+  r.smoothed_path = gaussian_smooth_at(physics_window_, position, weights_);
   const CorrectionLimits limits =
       correction_limits(width_, height_, settings_.max_shift,
                         settings_.max_angle, settings_.model);
@@ -122,6 +110,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 void Stabilizer::trim_history() {
   while (popped_in_history_ > static_cast<size_t>(radius_)) {
     frames_.pop_front();
+    physics_window_.pop_front();
     --popped_in_history_;
   }
 }

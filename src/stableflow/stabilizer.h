@@ -22,8 +22,8 @@ struct StabilizerSettings {
   int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
   double sigma = 4.0;        // its standard deviation, frames
   BorderMode border = BorderMode::kCrop;
-  double max_shift = 0.06;   // < 1: fraction of the frame; >= 1: pixels
-  double max_angle = 1.5;    // degrees
+  double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
+  double max_angle = 1.0;    // degrees
   int analysis_width = 480;  // pixels; 0 = full width
   int max_features = 200;
   MotionModel model = MotionModel::kRigid;
@@ -72,7 +72,6 @@ class Stabilizer {
   int height() const { return height_; }
 
  private:
-  Similarity smoothed_at(size_t position) const;
   void trim_history();
 
   int width_, height_;
@@ -88,6 +87,7 @@ class Stabilizer {
   // Frames still in the window: up to radius_ already popped (the past half
   // of the next frame's window), then the ones not yet popped.
   std::deque<FrameResult> frames_;
+  std::deque<Similarity> physics_window_;  // frames_' first-pass paths
   size_t popped_in_history_ = 0;
   cv::Mat resize_scratch_, gray_;
 };

@@ -1,0 +1,136 @@
+// Bounds on the correction, the crop zoom that hides borders, and the warp.
+#include <cmath>
+
+#include "check.h"
+#include "stableflow/border.h"
+#include "stableflow/shake.h"
+#include "stableflow/warper.h"
+
+using namespace stableflow;
+
+TEST(limits_from_fraction_and_pixels) {
+  const CorrectionLimits f =
+      correction_limits(640, 360, 0.05, 2.0, MotionModel::kRigid);
+  CHECK_NEAR(f.shift_x, 32.0, 1e-12);
+  CHECK_NEAR(f.shift_y, 18.0, 1e-12);
+  CHECK_NEAR(f.angle, 2.0 * 3.14159265358979323846 / 180, 1e-12);
+  CHECK_NEAR(f.log_scale, 0.0, 0);
+  const CorrectionLimits p =
+      correction_limits(640, 360, 20, 2.0, MotionModel::kTranslation);
+  CHECK_NEAR(p.shift_x, 20.0, 0);
+  CHECK_NEAR(p.shift_y, 20.0, 0);
+  CHECK_NEAR(p.angle, 0.0, 0);
+}
+
+TEST(bound_is_identity_below_knee_and_never_exceeds_limit) {
+  CorrectionLimits l;
+  l.shift_x = 10;
+  l.shift_y = 10;
+  l.angle = 0.02;
+  Similarity c;
+  c.dx = 4.0;
+  c.dy = -4.9;
+  CHECK_NEAR(bound_correction(c, l).dx, 4.0, 0);
+  CHECK_NEAR(bound_correction(c, l).dy, -4.9, 0);
+  double previous = 0.0;
+  for (double v = 0; v < 1000; v += 0.5) {
+    c.dx = v;
+    const double b = bound_correction(c, l).dx;
+    CHECK(b <= 10.0);
+    CHECK(b >= previous);  // monotonic: no reversal at the limit
+    previous = b;
+  }
+  c.dx = NAN;
+  CHECK_NEAR(bound_correction(c, l).dx, 0.0, 0);
+}
+
+TEST(crop_zoom_leaves_no_border_for_any_allowed_correction) {
+  const int w = 320, h = 180;
+  for (MotionModel model : {MotionModel::kRigid, MotionModel::kSimilarity}) {
+    const CorrectionLimits l = correction_limits(w, h, 0.06, 2.0, model);
+    const double zoom = crop_zoom(l, w, h);
+    // 6% shift each way and 2 degrees on a 16:9 frame: about 1.2 to 1.3.
+    CHECK(zoom > 1.1 && zoom < 1.35);
+    const cv::Mat white(h, w, CV_8U, cv::Scalar(255));
+    cv::Mat out(h, w, CV_8U);
+    // The extreme corners of the allowed set.
+    for (int sx : {-1, 1})
+      for (int sy : {-1, 1})
+        for (int sa : {-1, 1})
+          for (int ss : {-1, 1}) {
+            Similarity c;
+            c.dx = sx * l.shift_x;
+            c.dy = sy * l.shift_y;
+            c.angle = sa * l.angle;
+            c.log_scale = ss * l.log_scale;
+            warp_plane(white, out,
+                       plane_warp_matrix(c, zoom, {w, h}, {w, h}),
+                       BorderMode::kBlack, cv::Scalar(0));
+            // Bilinear blending at the very edge may touch a border pixel by
+            // a fraction: no pixel may be darker than half.
+            double minimum;
+            cv::minMaxLoc(out, &minimum);
+            CHECK(minimum > 127);
+          }
+  }
+}
+
+TEST(identity_correction_is_a_bit_exact_copy) {
+  cv::Mat src(37, 53, CV_8UC3);
+  cv::RNG(1).fill(src, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat dst(37, 53, CV_8UC3, cv::Scalar::all(0));
+  warp_plane(src, dst, plane_warp_matrix({}, 1.0, {53, 37}, {53, 37}),
+             BorderMode::kBlack, cv::Scalar());
+  CHECK(cv::norm(src, dst, cv::NORM_INF) == 0);
+}
+
+TEST(translation_moves_content_the_right_way) {
+  cv::Mat src(60, 80, CV_8U, cv::Scalar(0));
+  src.at<unsigned char>(30, 40) = 255;
+  cv::Mat dst(60, 80, CV_8U);
+  Similarity c;
+  c.dx = 5;
+  c.dy = -3;
+  warp_plane(src, dst, plane_warp_matrix(c, 1.0, {80, 60}, {80, 60}),
+             BorderMode::kBlack, cv::Scalar(0));
+  CHECK(dst.at<unsigned char>(27, 45) == 255);
+}
+
+TEST(chroma_plane_moves_with_luma) {
+  // A half-size plane must move by half the pixels, same angle.
+  Similarity c;
+  c.dx = 8;
+  c.dy = 4;
+  c.angle = 0.01;
+  const cv::Matx23d full = plane_warp_matrix(c, 1.0, {640, 360}, {640, 360});
+  const cv::Matx23d half = plane_warp_matrix(c, 1.0, {640, 360}, {320, 180});
+  // Map the luma point (100, 50) and its chroma counterpart (50, 25).
+  const double lx = full(0, 0) * 100 + full(0, 1) * 50 + full(0, 2);
+  const double hx = half(0, 0) * 49.75 + half(0, 1) * 24.75 + half(0, 2);
+  CHECK_NEAR(2 * hx + 0.5, lx, 0.05);
+}
+
+TEST(shake_is_repeatable_and_has_the_asked_rms) {
+  ShakeSettings s;
+  s.seed = 42;
+  s.translation = 10.0;
+  s.rotation = 1.0;
+  const ShakeGenerator a(s), b(s);
+  s.seed = 43;
+  const ShakeGenerator c(s);
+  double sum2 = 0, differs = 0;
+  const int n = 30 * 120;
+  for (int i = 0; i < n; ++i) {
+    const double t = i / 30.0;
+    const Similarity x = a.at(t), y = b.at(t), z = c.at(t);
+    CHECK(x.dx == y.dx && x.dy == y.dy && x.angle == y.angle);
+    differs += std::fabs(x.dx - z.dx);
+    sum2 += x.dx * x.dx;
+    CHECK(std::fabs(x.dx) <= a.max_translation());
+    CHECK(std::fabs(x.angle) <= a.max_angle());
+  }
+  CHECK_NEAR(std::sqrt(sum2 / n), 10.0, 1.5);
+  CHECK(differs > 0);
+}
+
+TEST_MAIN()

@@ -1,0 +1,112 @@
+// Motion estimation on a textured image moved by a known similarity.
+#include <cmath>
+
+#include "check.h"
+#include "stableflow/motion_estimator.h"
+#include "stableflow/synthetic_scene.h"
+
+using namespace stableflow;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+MotionEstimate estimate_between(const Similarity& a, const Similarity& b,
+                                MotionModel model) {
+  const cv::Mat scene = make_texture(cv::Size(900, 700), 7);
+  cv::Mat f0, f1;
+  render_view(scene, a, cv::Size(640, 360), f0);
+  render_view(scene, b, cv::Size(640, 360), f1);
+  LkEstimatorSettings s;
+  s.model = model;
+  LkMotionEstimator estimator(s);
+  const MotionEstimate first = estimator.estimate(f0);
+  CHECK(!first.valid);  // nothing to compare the first frame with
+  return estimator.estimate(f1);
+}
+
+}  // namespace
+
+TEST(recovers_a_known_shift) {
+  Similarity b;
+  b.dx = 7.3;
+  b.dy = -4.6;
+  const MotionEstimate e = estimate_between({}, b, MotionModel::kRigid);
+  CHECK(e.valid);
+  CHECK_NEAR(e.motion.dx, 7.3, 0.2);
+  CHECK_NEAR(e.motion.dy, -4.6, 0.2);
+  CHECK_NEAR(e.motion.angle / kDeg, 0.0, 0.05);
+  CHECK(e.inliers >= 50);
+}
+
+TEST(recovers_a_known_rotation_and_shift) {
+  Similarity b;
+  b.dx = -3.1;
+  b.dy = 2.2;
+  b.angle = 1.2 * kDeg;
+  const MotionEstimate e = estimate_between({}, b, MotionModel::kRigid);
+  CHECK(e.valid);
+  CHECK_NEAR(e.motion.dx, -3.1, 0.2);
+  CHECK_NEAR(e.motion.dy, 2.2, 0.2);
+  CHECK_NEAR(e.motion.angle / kDeg, 1.2, 0.05);
+  CHECK_NEAR(e.motion.log_scale, 0.0, 0.0);  // rigid: no scale
+}
+
+TEST(similarity_model_recovers_scale) {
+  Similarity b;
+  b.log_scale = std::log(1.02);
+  b.dx = 1.0;
+  const MotionEstimate e = estimate_between({}, b, MotionModel::kSimilarity);
+  CHECK(e.valid);
+  CHECK_NEAR(std::exp(e.motion.log_scale), 1.02, 0.002);
+  CHECK_NEAR(e.motion.dx, 1.0, 0.2);
+}
+
+TEST(translation_model_ignores_rotation) {
+  Similarity b;
+  b.dx = 5.0;
+  const MotionEstimate e = estimate_between({}, b, MotionModel::kTranslation);
+  CHECK(e.valid);
+  CHECK_NEAR(e.motion.dx, 5.0, 0.2);
+  CHECK_NEAR(e.motion.angle, 0.0, 0.0);
+}
+
+TEST(featureless_and_noise_frames_give_unknown_motion) {
+  LkMotionEstimator estimator;
+  const cv::Mat flat(360, 640, CV_8U, cv::Scalar(90));
+  estimator.estimate(flat);
+  CHECK(!estimator.estimate(flat).valid);
+
+  // Independent noise in each frame: nothing consistent to track.
+  cv::Mat n0(360, 640, CV_8U), n1(360, 640, CV_8U);
+  cv::RNG rng(3);
+  rng.fill(n0, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(n1, cv::RNG::UNIFORM, 0, 256);
+  LkMotionEstimator e2;
+  e2.estimate(n0);
+  const MotionEstimate e = e2.estimate(n1);
+  CHECK(!e.valid || (std::fabs(e.motion.dx) < 3 && std::fabs(e.motion.dy) < 3));
+}
+
+TEST(tiny_and_changing_sizes_do_not_crash) {
+  LkMotionEstimator estimator;
+  for (int s : {1, 4, 8, 16, 33}) {
+    cv::Mat m(s, s, CV_8U, cv::Scalar(10));
+    estimator.estimate(m);
+    CHECK(!estimator.estimate(m).valid);
+  }
+  CHECK(!estimator.estimate(cv::Mat()).valid);
+}
+
+TEST(analysis_image_is_downscaled_and_gray) {
+  cv::Mat rgb(720, 1280, CV_8UC3, cv::Scalar(10, 20, 30)), scratch, gray;
+  const double f = make_analysis_image(rgb, PixelOrder::kRGB, 480, scratch, gray);
+  CHECK_NEAR(f, 1280.0 / 480.0, 1e-12);
+  CHECK(gray.cols == 480 && gray.rows == 270 && gray.channels() == 1);
+  cv::Mat small(100, 120, CV_8UC1, cv::Scalar(5));
+  CHECK_NEAR(make_analysis_image(small, PixelOrder::kGray, 480, scratch, gray),
+             1.0, 0);
+  CHECK(gray.cols == 120);
+}
+
+TEST_MAIN()
