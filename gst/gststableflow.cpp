@@ -57,16 +57,19 @@ enum
   PROP_MOTION_MODEL,
 };
 
-#define DEFAULT_K 1.9
-#define DEFAULT_K_ROTATION 1.9
-#define DEFAULT_DAMPING GST_STABLEFLOW_DAMPING_REST
-#define DEFAULT_WINDOW 15
-#define DEFAULT_SIGMA 4.0
+/* The defaults are the core's, so that the element and the library agree. */
+static const stableflow::StabilizerSettings kDefaults;
+#define DEFAULT_K kDefaults.spring.k
+#define DEFAULT_K_ROTATION kDefaults.spring.k_rotation
+#define DEFAULT_DAMPING (kDefaults.spring.anchor == stableflow::DamperAnchor::kPath ? \
+    GST_STABLEFLOW_DAMPING_PATH : GST_STABLEFLOW_DAMPING_REST)
+#define DEFAULT_WINDOW kDefaults.window
+#define DEFAULT_SIGMA kDefaults.sigma
 #define DEFAULT_BORDER GST_STABLEFLOW_BORDER_CROP
-#define DEFAULT_MAX_SHIFT 0.05
-#define DEFAULT_MAX_ANGLE 1.0
-#define DEFAULT_ANALYSIS_WIDTH 480
-#define DEFAULT_MAX_FEATURES 200
+#define DEFAULT_MAX_SHIFT kDefaults.max_shift
+#define DEFAULT_MAX_ANGLE kDefaults.max_angle
+#define DEFAULT_ANALYSIS_WIDTH kDefaults.analysis_width
+#define DEFAULT_MAX_FEATURES kDefaults.max_features
 #define DEFAULT_MOTION_MODEL GST_STABLEFLOW_MOTION_RIGID
 
 #define MIN_K 0.01

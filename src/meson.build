@@ -6,6 +6,7 @@ core_sources = files(
   'stableflow/shake.cpp',
   'stableflow/spring_damper.cpp',
   'stableflow/stabilizer.cpp',
+  'stableflow/synthetic_eval.cpp',
   'stableflow/synthetic_scene.cpp',
   'stableflow/warper.cpp',
 )

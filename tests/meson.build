@@ -4,6 +4,7 @@ core_tests = [
   'test_estimator',
   'test_border_warp',
   'test_stabilizer',
+  'test_synthetic',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

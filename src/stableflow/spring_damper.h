@@ -45,7 +45,7 @@ class SpringDamperAxis {
 struct SpringSettings {
   double k = 1.9;           // translation and scale, 1/s^2
   double k_rotation = 1.9;  // rotation, 1/s^2
-  DamperAnchor anchor = DamperAnchor::kRest;
+  DamperAnchor anchor = DamperAnchor::kPath;
 };
 
 // The four axes of a Similarity path together.

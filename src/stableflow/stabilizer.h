@@ -20,7 +20,7 @@ namespace stableflow {
 struct StabilizerSettings {
   SpringSettings spring;
   int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
-  double sigma = 4.0;        // its standard deviation, frames
+  double sigma = 6.0;        // its standard deviation, frames
   BorderMode border = BorderMode::kCrop;
   double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
   double max_angle = 1.0;    // degrees

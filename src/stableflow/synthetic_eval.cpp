@@ -1,0 +1,122 @@
+#include "synthetic_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "synthetic_scene.h"
+
+namespace stableflow {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double pan_velocity(double t, double speed, double seconds) {
+  const double start = 2.0, stop = 0.8 * seconds, ramp = 0.5;
+  if (t < start || t > stop) return 0.0;
+  if (t < start + ramp)
+    return speed * 0.5 * (1 - std::cos(kPi * (t - start) / ramp));
+  if (t > stop - ramp)
+    return speed * 0.5 * (1 - std::cos(kPi * (stop - t) / ramp));
+  return speed;
+}
+
+// The pan's offset at each frame (midpoint rule on a fine grid).
+std::vector<double> pan_offsets(const SyntheticClip& clip, int frames) {
+  std::vector<double> out;
+  double x = 0.0, t = 0.0;
+  const double h = 1e-3;
+  for (int i = 0; i < frames; ++i) {
+    const double target = i / clip.fps;
+    for (; t + h <= target; t += h)
+      x += pan_velocity(t + h / 2, clip.pan_speed, clip.seconds) * h;
+    out.push_back(x);
+  }
+  return out;
+}
+
+struct Split {
+  double jitter_rms = 0.0;
+  double drift_max = 0.0;
+};
+
+Split split(const std::vector<double>& v, int radius) {
+  Split s;
+  double sum2 = 0.0;
+  const long n = static_cast<long>(v.size());
+  for (long i = 0; i < n; ++i) {
+    double sum = 0.0;
+    int count = 0;
+    for (long j = std::max(0L, i - radius); j <= std::min(n - 1, i + radius); ++j) {
+      sum += v[j];
+      ++count;
+    }
+    const double slow = sum / count;
+    sum2 += (v[i] - slow) * (v[i] - slow);
+    s.drift_max = std::max(s.drift_max, std::fabs(slow));
+  }
+  s.jitter_rms = n ? std::sqrt(sum2 / n) : 0.0;
+  return s;
+}
+
+}  // namespace
+
+SyntheticScore run_synthetic(const SyntheticClip& clip,
+                             const StabilizerSettings& settings) {
+  SyntheticScore score;
+  const int frames = static_cast<int>(std::lround(clip.seconds * clip.fps));
+  const std::vector<double> pan = pan_offsets(clip, frames);
+  const double travel = frames ? std::fabs(pan.back()) : 0.0;
+  const cv::Mat scene = make_texture(
+      cv::Size(clip.width + static_cast<int>(travel) + 200, clip.height + 200),
+      11);
+  const ShakeGenerator shake(clip.shake);
+
+  Stabilizer stabilizer(clip.width, clip.height, settings);
+  std::vector<Similarity> shakes;
+  std::vector<FrameResult> results;
+  cv::Mat frame;
+  auto collect = [&](bool draining) {
+    while (auto r = stabilizer.pop(draining)) results.push_back(*r);
+  };
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / clip.fps;
+    Similarity camera;
+    camera.dx = travel / 2 - pan[i];  // the scene moves left as we pan right
+    shakes.push_back(shake.at(t));
+    render_view(scene, compose(camera, shakes.back()),
+                cv::Size(clip.width, clip.height), frame);
+    stabilizer.push({frame, PixelOrder::kGray}, t);
+    collect(false);
+  }
+  collect(true);
+  score.frames_in = frames;
+  score.frames_out = static_cast<int>(results.size());
+  if (score.frames_out != frames) return score;
+
+  std::vector<double> in_x, in_y, in_a, out_x, out_y, out_a;
+  for (int i = 0; i < frames; ++i) {
+    const Similarity e = compose(shakes[i], results[i].correction);
+    in_x.push_back(shakes[i].dx);
+    in_y.push_back(shakes[i].dy);
+    in_a.push_back(shakes[i].angle * 180 / kPi);
+    out_x.push_back(e.dx);
+    out_y.push_back(e.dy);
+    out_a.push_back(e.angle * 180 / kPi);
+  }
+  const int radius = static_cast<int>(std::lround(clip.fps / 2));
+  const Split ix = split(in_x, radius), iy = split(in_y, radius);
+  const Split ox = split(out_x, radius), oy = split(out_y, radius);
+  const Split ia = split(in_a, radius), oa = split(out_a, radius);
+  score.jitter_in_px = std::hypot(ix.jitter_rms, iy.jitter_rms);
+  score.jitter_out_px = std::hypot(ox.jitter_rms, oy.jitter_rms);
+  score.jitter_in_deg = ia.jitter_rms;
+  score.jitter_out_deg = oa.jitter_rms;
+  score.drift_max_px = std::max(ox.drift_max, oy.drift_max);
+  score.drift_max_deg = oa.drift_max;
+  score.zoom = stabilizer.zoom();
+  return score;
+}
+
+}  // namespace stableflow

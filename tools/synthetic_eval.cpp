@@ -1,0 +1,95 @@
+// Prints how much known synthetic shake the stabilizer core leaves (see
+// src/stableflow/synthetic_eval.h for the clip and the measure).
+//
+//   stableflow-synthetic-eval [--option value ...]
+// Clip: --width --height --fps --seconds --seed --shake (peak px)
+//       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
+// Stabilizer: --k --k-rotation --damping path|rest --window --sigma
+//       --max-shift --max-angle --border black|replicate|crop
+//       --model translation|rigid|similarity
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <string>
+
+#include "stableflow/synthetic_eval.h"
+
+using namespace stableflow;
+
+namespace {
+
+struct Options {
+  std::map<std::string, std::string> values;
+  double num(const char* key, double fallback) const {
+    auto it = values.find(key);
+    return it == values.end() ? fallback : std::atof(it->second.c_str());
+  }
+  std::string str(const char* key, const char* fallback) const {
+    auto it = values.find(key);
+    return it == values.end() ? fallback : it->second;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; i += 2) {
+    if (std::strncmp(argv[i], "--", 2) != 0 || i + 1 >= argc) {
+      std::fprintf(stderr, "usage: %s [--option value ...]\n", argv[0]);
+      return 2;
+    }
+    o.values[argv[i] + 2] = argv[i + 1];
+  }
+
+  SyntheticClip clip;
+  clip.width = static_cast<int>(o.num("width", clip.width));
+  clip.height = static_cast<int>(o.num("height", clip.height));
+  clip.fps = o.num("fps", clip.fps);
+  clip.seconds = o.num("seconds", clip.seconds);
+  clip.pan_speed = o.num("pan-speed", clip.pan_speed);
+  clip.shake.seed = static_cast<std::uint64_t>(o.num("seed", 1));
+  // Peaks are given; the generator clips at 3x its RMS.
+  const double peak_px = o.num("shake", 15), peak_deg = o.num("rotation", 1.5);
+  clip.shake.translation = peak_px / 3.0;
+  clip.shake.rotation = peak_deg / 3.0;
+  clip.shake.low_hz = o.num("low-hz", 1);
+  clip.shake.high_hz = o.num("high-hz", 12);
+
+  StabilizerSettings s;
+  s.spring.k = o.num("k", s.spring.k);
+  s.spring.k_rotation = o.num("k-rotation", s.spring.k_rotation);
+  const std::string damping = o.str("damping", "path");
+  s.spring.anchor =
+      damping == "rest" ? DamperAnchor::kRest : DamperAnchor::kPath;
+  s.window = static_cast<int>(o.num("window", s.window));
+  s.sigma = o.num("sigma", s.sigma);
+  s.max_shift = o.num("max-shift", s.max_shift);
+  s.max_angle = o.num("max-angle", s.max_angle);
+  const std::string border = o.str("border", "crop");
+  s.border = border == "black"       ? BorderMode::kBlack
+             : border == "replicate" ? BorderMode::kReplicate
+                                     : BorderMode::kCrop;
+  const std::string model = o.str("model", "rigid");
+  s.model = model == "translation"  ? MotionModel::kTranslation
+            : model == "similarity" ? MotionModel::kSimilarity
+                                    : MotionModel::kRigid;
+
+  const SyntheticScore r = run_synthetic(clip, s);
+  std::printf("clip %dx%d %.0f fps, %d frames, shake peak %.1f px / %.2f deg "
+              "at %.1f-%.1f Hz, pan %.1f px/s\n",
+              clip.width, clip.height, clip.fps, r.frames_in, peak_px, peak_deg,
+              clip.shake.low_hz, clip.shake.high_hz, clip.pan_speed);
+  std::printf("frames_out %d\n", r.frames_out);
+  if (r.frames_out != r.frames_in) return 1;
+  std::printf("jitter_in_px %.3f\njitter_out_px %.3f\n", r.jitter_in_px,
+              r.jitter_out_px);
+  std::printf("jitter_in_deg %.4f\njitter_out_deg %.4f\n", r.jitter_in_deg,
+              r.jitter_out_deg);
+  std::printf("reduction_px_percent %.1f\nreduction_deg_percent %.1f\n",
+              100 * r.reduction_px(), 100 * r.reduction_deg());
+  std::printf("drift_max_px %.2f\ndrift_max_deg %.3f\nzoom %.4f\n",
+              r.drift_max_px, r.drift_max_deg, r.zoom);
+  return 0;
+}
