@@ -261,10 +261,15 @@ gst_stableflow_frame_duration (GstStableflow * self)
 static GstClockTime
 gst_stableflow_latency (GstStableflow * self)
 {
-  GST_OBJECT_LOCK (self);
-  const gint radius = (odd_window (self->window) - 1) / 2;
-  GST_OBJECT_UNLOCK (self);
-  return radius * gst_stableflow_frame_duration (self);
+  gint delay;
+  if (self->state->stabilizer) {
+    delay = self->state->stabilizer->delay_frames ();
+  } else {
+    GST_OBJECT_LOCK (self);
+    delay = (odd_window (self->window) - 1) / 2;
+    GST_OBJECT_UNLOCK (self);
+  }
+  return delay * gst_stableflow_frame_duration (self);
 }
 
 static gboolean
@@ -593,6 +598,14 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
       self->damping = (GstStableflowDamping) g_value_get_enum (value);
       break;
     case PROP_WINDOW:
+      if (GST_STATE (self) > GST_STATE_READY) {
+        /* The window fixes the latency and the frames held. */
+        GST_OBJECT_UNLOCK (self);
+        GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
+            ("The window can only be changed in the NULL or READY state."),
+            (NULL));
+        return;
+      }
       self->window = g_value_get_int (value);
       break;
     case PROP_SIGMA:

@@ -1,0 +1,592 @@
+/* Element tests for stableflow: synthetic shaky frames with known motion go
+ * in through GstHarness; what comes out is checked for motion removed,
+ * frames and timestamps kept, latency, draining, flushing and formats.
+ * SPDX-License-Identifier: LGPL-2.1-or-later
+ */
+/* C++ and OpenCV headers first: check's fail() macros clash with
+ * iostream members of the same name. */
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "stableflow/shake.h"
+#include "stableflow/synthetic_scene.h"
+
+#include <gst/check/gstcheck.h>
+#include <gst/check/gstharness.h>
+#include <gst/video/video.h>
+
+#define FPS 30
+#define FRAME_DURATION (GST_SECOND / FPS)
+
+/* ---- synthetic input ---- */
+
+static const cv::Mat &
+scene ()
+{
+  static const cv::Mat texture = stableflow::make_texture (cv::Size (640, 480),
+      5);
+  return texture;
+}
+
+/* Known shake: band-limited, 1-12 Hz, RMS 4 px, no rotation, so that the
+ * test's own estimator (phase correlation) can measure it exactly. */
+static stableflow::Similarity
+shake_at (guint frame)
+{
+  stableflow::ShakeSettings s;
+  s.seed = 9;
+  s.translation = 4.0;
+  s.rotation = 0.0;
+  static const stableflow::ShakeGenerator generator (s);
+  return generator.at ((double) frame / FPS);
+}
+
+/* Writes a gray picture into every plane of a mapped frame: luma (or each
+ * colour channel) gets the picture, chroma is neutral, alpha opaque. */
+static void
+fill_frame (GstVideoFrame * frame, const cv::Mat & gray)
+{
+  const GstVideoFormatInfo *finfo = frame->info.finfo;
+  for (guint p = 0; p < GST_VIDEO_FRAME_N_PLANES (frame); ++p) {
+    gint comps[GST_VIDEO_MAX_COMPONENTS];
+    gst_video_format_info_component (finfo, p, comps);
+    const gint w = GST_VIDEO_FRAME_COMP_WIDTH (frame, comps[0]);
+    const gint h = GST_VIDEO_FRAME_COMP_HEIGHT (frame, comps[0]);
+    const gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, comps[0]);
+    guint8 *data = (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (frame, p);
+    const gint stride = GST_VIDEO_FRAME_PLANE_STRIDE (frame, p);
+    for (gint y = 0; y < h; ++y) {
+      guint8 *row = data + y * stride;
+      for (gint x = 0; x < w; ++x) {
+        for (gint c = 0; c < ps; ++c) {
+          guint8 v;
+          if (GST_VIDEO_FORMAT_INFO_IS_YUV (finfo) && p > 0)
+            v = 128;
+          else if (GST_VIDEO_FORMAT_INFO_HAS_ALPHA (finfo) && c == 3)
+            v = 255;
+          else
+            v = gray.at < guint8 > (y * gray.rows / h, x * gray.cols / w);
+          row[x * ps + c] = v;
+        }
+      }
+    }
+  }
+}
+
+static GstBuffer *
+make_frame (const GstVideoInfo * info, const cv::Mat & gray, guint index)
+{
+  GstBuffer *buf = gst_buffer_new_allocate (NULL, GST_VIDEO_INFO_SIZE (info),
+      NULL);
+  GstVideoFrame frame;
+  fail_unless (gst_video_frame_map (&frame, info, buf, GST_MAP_WRITE));
+  fill_frame (&frame, gray);
+  gst_video_frame_unmap (&frame);
+  GST_BUFFER_PTS (buf) = index * FRAME_DURATION;
+  GST_BUFFER_DTS (buf) = index * FRAME_DURATION;
+  GST_BUFFER_DURATION (buf) = FRAME_DURATION;
+  if (index % 3)
+    GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_DELTA_UNIT);
+  return buf;
+}
+
+static cv::Mat
+shaken_view (const GstVideoInfo * info, guint index)
+{
+  cv::Mat gray;
+  stableflow::render_view (scene (), shake_at (index),
+      cv::Size (GST_VIDEO_INFO_WIDTH (info), GST_VIDEO_INFO_HEIGHT (info)),
+      gray);
+  return gray;
+}
+
+static GstVideoInfo
+video_info (GstVideoFormat format, gint width, gint height)
+{
+  GstVideoInfo info;
+  gst_video_info_set_format (&info, format, width, height);
+  GST_VIDEO_INFO_FPS_N (&info) = FPS;
+  GST_VIDEO_INFO_FPS_D (&info) = 1;
+  return info;
+}
+
+/* A harness around a stableflow with the given "name=value ..." settings. */
+static GstHarness *
+harness_for (const GstVideoInfo * info, const gchar * settings = "")
+{
+  /* Settings go on before the harness starts it: some are READY-only. */
+  GstElement *element = gst_element_factory_make ("stableflow", NULL);
+  fail_unless (element != NULL);
+  gchar **pairs = g_strsplit (settings, " ", -1);
+  for (gchar ** p = pairs; *p; ++p) {
+    gchar **kv = g_strsplit (*p, "=", 2);
+    if (kv[0] && kv[1])
+      gst_util_set_object_arg (G_OBJECT (element), kv[0], kv[1]);
+    g_strfreev (kv);
+  }
+  g_strfreev (pairs);
+  GstHarness *h = gst_harness_new_with_element (element, "sink", "src");
+  gst_object_unref (element);
+  gst_harness_set_src_caps (h, gst_video_info_to_caps (info));
+  return h;
+}
+
+/* ---- measuring output ---- */
+
+static cv::Mat
+luma_of (GstBuffer * buf, const GstVideoInfo * info)
+{
+  GstVideoFrame frame;
+  fail_unless (gst_video_frame_map (&frame, info, buf, GST_MAP_READ));
+  gint comps[GST_VIDEO_MAX_COMPONENTS];
+  gst_video_format_info_component (info->finfo, 0, comps);
+  const gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (info->finfo, comps[0]);
+  cv::Mat plane (GST_VIDEO_FRAME_HEIGHT (&frame), GST_VIDEO_FRAME_WIDTH (&frame),
+      CV_8UC (ps), GST_VIDEO_FRAME_PLANE_DATA (&frame, 0),
+      GST_VIDEO_FRAME_PLANE_STRIDE (&frame, 0));
+  cv::Mat gray;
+  if (ps == 1)
+    plane.copyTo (gray);
+  else {
+    /* Every colour channel holds the same picture: take the first. */
+    cv::extractChannel (plane, gray, 0);
+  }
+  gst_video_frame_unmap (&frame);
+  return gray;
+}
+
+/* Frame-to-frame shift by phase correlation on the central half of the
+ * frame: an estimator independent of the element's corner tracker. */
+static double
+rms_frame_motion (const std::vector < cv::Mat > &frames)
+{
+  double sum2 = 0.0;
+  for (size_t i = 1; i < frames.size (); ++i) {
+    const cv::Rect centre (frames[i].cols / 4, frames[i].rows / 4,
+        frames[i].cols / 2, frames[i].rows / 2);
+    cv::Mat a, b;
+    frames[i - 1] (centre).convertTo (a, CV_64F);
+    frames[i] (centre).convertTo (b, CV_64F);
+    const cv::Point2d d = cv::phaseCorrelate (a, b);
+    sum2 += d.dot (d);
+  }
+  return std::sqrt (sum2 / (frames.size () - 1));
+}
+
+static std::vector < cv::Mat >
+pull_all (GstHarness * h, const GstVideoInfo * info, guint expected)
+{
+  std::vector < cv::Mat > out;
+  for (guint i = 0; i < expected; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless (buf != NULL);
+    out.push_back (luma_of (buf, info));
+    gst_buffer_unref (buf);
+  }
+  return out;
+}
+
+/* Pushes `n` shaken frames, then EOS; checks every frame comes out once,
+ * in order, with its PTS, DTS, duration and flags; returns the ratio of the
+ * output's frame-to-frame motion to the input's. */
+static double
+run_shaken (GstHarness * h, const GstVideoInfo * info, guint n)
+{
+  std::vector < cv::Mat > inputs;
+  for (guint i = 0; i < n; ++i) {
+    GstBuffer *buf = make_frame (info, shaken_view (info, i), i);
+    inputs.push_back (luma_of (buf, info));
+    fail_unless_equals_int (gst_harness_push (h, buf), GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), n);
+
+  std::vector < cv::Mat > outputs;
+  for (guint i = 0; i < n; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    fail_unless_equals_uint64 (GST_BUFFER_DTS (buf), i * FRAME_DURATION);
+    fail_unless_equals_uint64 (GST_BUFFER_DURATION (buf), FRAME_DURATION);
+    fail_unless_equals_int (GST_BUFFER_FLAG_IS_SET (buf,
+            GST_BUFFER_FLAG_DELTA_UNIT) ? 1 : 0, (i % 3) ? 1 : 0);
+    fail_unless_equals_uint64 (gst_buffer_get_size (buf),
+        GST_VIDEO_INFO_SIZE (info));
+    outputs.push_back (luma_of (buf, info));
+    gst_buffer_unref (buf);
+  }
+  const double before = rms_frame_motion (inputs);
+  const double after = rms_frame_motion (outputs);
+  GST_INFO ("%s: frame-to-frame motion %.3f px in, %.3f px out",
+      GST_VIDEO_INFO_NAME (info), before, after);
+  fail_unless (before > 1.0, "the test's shake is too weak: %f", before);
+  return after / before;
+}
+
+/* ---- tests ---- */
+
+GST_START_TEST (test_shake_is_removed)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  GstHarness *h = harness_for (&info);
+  const double ratio = run_shaken (h, &info, 90);
+  fail_unless (ratio < 0.3, "output motion is %.0f%% of the input's",
+      100 * ratio);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_every_format_is_stabilized)
+{
+  const GstVideoFormat formats[] = {
+    GST_VIDEO_FORMAT_GRAY8, GST_VIDEO_FORMAT_I420, GST_VIDEO_FORMAT_YV12,
+    GST_VIDEO_FORMAT_NV12, GST_VIDEO_FORMAT_NV21, GST_VIDEO_FORMAT_Y42B,
+    GST_VIDEO_FORMAT_Y444, GST_VIDEO_FORMAT_RGB, GST_VIDEO_FORMAT_BGR,
+    GST_VIDEO_FORMAT_RGBA, GST_VIDEO_FORMAT_BGRA, GST_VIDEO_FORMAT_RGBx,
+    GST_VIDEO_FORMAT_BGRx,
+  };
+  for (GstVideoFormat format:formats) {
+    GstVideoInfo info = video_info (format, 320, 180);
+    GstHarness *h = harness_for (&info);
+    const double ratio = run_shaken (h, &info, 45);
+    fail_unless (ratio < 0.4, "%s: output motion is %.0f%% of the input's",
+        gst_video_format_to_string (format), 100 * ratio);
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_nothing_out_until_window_fills)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info, "window=15");
+  for (guint i = 0; i < 7; ++i)
+    fail_unless_equals_int (gst_harness_push (h, make_frame (&info,
+                shaken_view (&info, i), i)), GST_FLOW_OK);
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 7), 7));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
+  GstBuffer *oldest = gst_harness_pull (h);
+  fail_unless_equals_uint64 (GST_BUFFER_PTS (oldest), 0);
+  gst_buffer_unref (oldest);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_window_one_adds_no_delay)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info, "window=1");
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
+  fail_unless_equals_uint64 (gst_harness_query_latency (h), 0);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_latency_is_half_the_window)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+  fail_unless_equals_uint64 (gst_harness_query_latency (h),
+      7 * FRAME_DURATION);
+  gst_harness_teardown (h);
+
+  /* An even window is rounded up: 8 holds 4 frames, like 9. */
+  h = harness_for (&info, "window=8");
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+  fail_unless_equals_uint64 (gst_harness_query_latency (h),
+      4 * FRAME_DURATION);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_latency_message_on_rate_change)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  GstBus *bus = gst_bus_new ();
+  gst_element_set_bus (h->element, bus);
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+
+  GstVideoInfo slower = info;
+  GST_VIDEO_INFO_FPS_N (&slower) = 15;
+  gst_harness_set_src_caps (h, gst_video_info_to_caps (&slower));
+  gst_harness_push (h, make_frame (&slower, shaken_view (&slower, 1), 1));
+  GstMessage *msg = gst_bus_pop_filtered (bus, GST_MESSAGE_LATENCY);
+  fail_unless (msg != NULL, "no latency message after the rate changed");
+  gst_message_unref (msg);
+  fail_unless_equals_uint64 (gst_harness_query_latency (h),
+      7 * (GST_SECOND / 15));
+  /* The renegotiation drained the frame held under the old caps. */
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
+
+  gst_element_set_bus (h->element, NULL);
+  gst_object_unref (bus);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_eos_drains_a_stream_shorter_than_the_window)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
+  GstHarness *h = harness_for (&info);
+  for (guint i = 0; i < 5; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 5);
+  for (guint i = 0; i < 5; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    gst_buffer_unref (buf);
+  }
+  /* EOS itself comes after the frames. */
+  GstEvent *ev;
+  gboolean saw_eos = FALSE;
+  while ((ev = gst_harness_try_pull_event (h))) {
+    if (GST_EVENT_TYPE (ev) == GST_EVENT_EOS)
+      saw_eos = TRUE;
+    gst_event_unref (ev);
+  }
+  fail_unless (saw_eos);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_flush_drops_held_frames_and_resets)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  for (guint i = 0; i < 10; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 3);
+  for (guint i = 0; i < 3; ++i)
+    gst_buffer_unref (gst_harness_pull (h));
+
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_start ()));
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_stop (TRUE)));
+  GstSegment segment;
+  gst_segment_init (&segment, GST_FORMAT_TIME);
+  fail_unless (gst_harness_push_event (h, gst_event_new_segment (&segment)));
+
+  /* A fresh start: the window fills again from nothing. */
+  for (guint i = 0; i < 7; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, 100 + i), i));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 7);
+  GstBuffer *oldest = gst_harness_pull (h);
+  fail_unless_equals_uint64 (GST_BUFFER_PTS (oldest), 0);
+  gst_buffer_unref (oldest);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Frames with nothing to track come out exactly as they went in. */
+static void
+check_passes_unchanged (const gchar * settings, const cv::Mat & picture)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, picture.cols,
+      picture.rows);
+  GstHarness *h = harness_for (&info, settings);
+  for (guint i = 0; i < 20; ++i)
+    gst_harness_push (h, make_frame (&info, picture, i));
+  gst_harness_push_event (h, gst_event_new_eos ());
+  const std::vector < cv::Mat > out = pull_all (h, &info, 20);
+  for (const cv::Mat & frame:out)
+    fail_unless (cv::norm (frame, picture, cv::NORM_INF) == 0,
+        "stableflow %s changed a featureless frame", settings);
+  gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_featureless_stream_passes_unchanged)
+{
+  /* Uniform: unchanged even with the default crop zoom. */
+  check_passes_unchanged ("", cv::Mat (120, 160, CV_8U,
+          cv::Scalar (77)));
+  /* A smooth gradient has no corners: no motion, no correction. */
+  cv::Mat gradient (120, 160, CV_8U);
+  for (int y = 0; y < gradient.rows; ++y)
+    for (int x = 0; x < gradient.cols; ++x)
+      gradient.at < guint8 > (y, x) = (guint8) (x + y / 2);
+  check_passes_unchanged ("border=black", gradient);
+  check_passes_unchanged ("border=replicate", gradient);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_tiny_frames)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 16, 16);
+  GstHarness *h = harness_for (&info);
+  cv::Mat noise (16, 16, CV_8U);
+  for (guint i = 0; i < 30; ++i) {
+    cv::RNG (i).fill (noise, cv::RNG::UNIFORM, 0, 256);
+    gst_harness_push (h, make_frame (&info, noise, i));
+  }
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 30);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* A frame with padded rows (a video meta with a wider stride) must give
+ * the same pixels as the same frame packed tightly. */
+static GstBuffer *
+padded_copy (GstBuffer * tight, const GstVideoInfo * info, gint pad)
+{
+  GstVideoInfo padded = *info;
+  padded.stride[0] = GST_ROUND_UP_4 (GST_VIDEO_INFO_WIDTH (info) + pad);
+  padded.size = padded.stride[0] * GST_VIDEO_INFO_HEIGHT (info);
+  GstBuffer *buf = gst_buffer_new_allocate (NULL, padded.size, NULL);
+  gst_buffer_memset (buf, 0, 0xAB, padded.size);      /* visible garbage */
+  gst_buffer_add_video_meta_full (buf, GST_VIDEO_FRAME_FLAG_NONE,
+      GST_VIDEO_INFO_FORMAT (info), GST_VIDEO_INFO_WIDTH (info),
+      GST_VIDEO_INFO_HEIGHT (info), 1, padded.offset, padded.stride);
+  GstVideoFrame src, dst;
+  fail_unless (gst_video_frame_map (&src, info, tight, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&dst, &padded, buf, GST_MAP_WRITE));
+  gst_video_frame_copy (&dst, &src);
+  gst_video_frame_unmap (&dst);
+  gst_video_frame_unmap (&src);
+  gst_buffer_copy_into (buf, tight, GST_BUFFER_COPY_METADATA, 0, -1);
+  return buf;
+}
+
+GST_START_TEST (test_padded_strides)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 150, 100);
+  GstHarness *tight = harness_for (&info);
+  GstHarness *padded = harness_for (&info);
+  gst_harness_add_propose_allocation_meta (padded, GST_VIDEO_META_API_TYPE,
+      NULL);
+  for (guint i = 0; i < 30; ++i) {
+    GstBuffer *buf = make_frame (&info, shaken_view (&info, i), i);
+    gst_harness_push (padded, padded_copy (buf, &info, 37));
+    gst_harness_push (tight, buf);
+  }
+  gst_harness_push_event (tight, gst_event_new_eos ());
+  gst_harness_push_event (padded, gst_event_new_eos ());
+  const std::vector < cv::Mat > a = pull_all (tight, &info, 30);
+  const std::vector < cv::Mat > b = pull_all (padded, &info, 30);
+  for (guint i = 0; i < 30; ++i)
+    fail_unless (cv::norm (a[i], b[i], cv::NORM_INF) == 0,
+        "frame %u differs with padded strides", i);
+  gst_harness_teardown (tight);
+  gst_harness_teardown (padded);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_refuses_caps_it_cannot_take)
+{
+  GstHarness *h = gst_harness_new ("stableflow");
+  GstPad *sink = gst_element_get_static_pad (h->element, "sink");
+  const gchar *refused[] = {
+    "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1",
+    "video/x-raw,format=I420,width=320,height=240,framerate=30/1,"
+        "interlace-mode=interleaved",
+    "video/x-raw,format=I420,width=8,height=8,framerate=30/1",
+    "video/x-raw,format=I420,width=1,height=1,framerate=30/1",
+    "video/x-raw(memory:GLMemory),format=RGBA,width=320,height=240",
+  };
+  for (const gchar * s:refused) {
+    GstCaps *caps = gst_caps_from_string (s);
+    fail_if (gst_pad_query_accept_caps (sink, caps), "accepted %s", s);
+    gst_caps_unref (caps);
+  }
+  GstCaps *ok = gst_caps_from_string
+      ("video/x-raw,format=NV12,width=17,height=16,framerate=0/1");
+  fail_unless (gst_pad_query_accept_caps (sink, ok));
+  gst_caps_unref (ok);
+  gst_object_unref (sink);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_property_changes_while_streaming)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
+  GstHarness *h = harness_for (&info);
+  GValue k = G_VALUE_INIT, border = G_VALUE_INIT, sigma = G_VALUE_INIT;
+  g_value_init (&k, G_TYPE_DOUBLE);
+  g_value_set_double (&k, 500.0);
+  g_value_init (&sigma, G_TYPE_DOUBLE);
+  g_value_set_double (&sigma, 0.1);
+  g_value_init (&border, G_TYPE_STRING);
+  g_value_set_string (&border, "black");
+  GstHarnessThread *threads[] = {
+    gst_harness_stress_property_start_full (h, "k", &k, 100),
+    gst_harness_stress_property_start_full (h, "sigma", &sigma, 100),
+    gst_harness_stress_property_start_full (h, "max-shift", &k, 100),
+  };
+  for (guint i = 0; i < 60; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  for (GstHarnessThread * t:threads)
+    gst_harness_stress_thread_stop (t);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 60);
+  g_value_unset (&k);
+  g_value_unset (&sigma);
+  g_value_unset (&border);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_window_is_fixed_while_playing)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+  /* Refused with a warning: latency and held frames depend on it. */
+  g_object_set (h->element, "window", 3, NULL);
+  gint window;
+  g_object_get (h->element, "window", &window, NULL);
+  fail_unless_equals_int (window, 15);
+  fail_unless_equals_uint64 (gst_harness_query_latency (h),
+      7 * FRAME_DURATION);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static Suite *
+stableflow_suite (void)
+{
+  Suite *s = suite_create ("stableflow");
+  TCase *tc = tcase_create ("general");
+  suite_add_tcase (s, tc);
+  tcase_set_timeout (tc, 120);
+  tcase_add_test (tc, test_shake_is_removed);
+  tcase_add_test (tc, test_every_format_is_stabilized);
+  tcase_add_test (tc, test_nothing_out_until_window_fills);
+  tcase_add_test (tc, test_window_one_adds_no_delay);
+  tcase_add_test (tc, test_latency_is_half_the_window);
+  tcase_add_test (tc, test_latency_message_on_rate_change);
+  tcase_add_test (tc, test_eos_drains_a_stream_shorter_than_the_window);
+  tcase_add_test (tc, test_flush_drops_held_frames_and_resets);
+  tcase_add_test (tc, test_featureless_stream_passes_unchanged);
+  tcase_add_test (tc, test_tiny_frames);
+  tcase_add_test (tc, test_padded_strides);
+  tcase_add_test (tc, test_refuses_caps_it_cannot_take);
+  tcase_add_test (tc, test_property_changes_while_streaming);
+  tcase_add_test (tc, test_window_is_fixed_while_playing);
+  return s;
+}
+
+GST_CHECK_MAIN (stableflow);
