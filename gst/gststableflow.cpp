@@ -30,11 +30,14 @@
 
 #include "gststableflow.h"
 
+#include <chrono>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <optional>
 
 #include "format_planes.h"
+#include "frame_report.h"
 #include "stableflow/stabilizer.h"
 #include "stableflow/warper.h"
 
@@ -55,6 +58,8 @@ enum
   PROP_ANALYSIS_WIDTH,
   PROP_MAX_FEATURES,
   PROP_MOTION_MODEL,
+  PROP_POST_MESSAGES,
+  PROP_STATS_FILE,
 };
 
 /* The defaults are the core's, so that the element and the library agree. */
@@ -71,6 +76,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_ANALYSIS_WIDTH kDefaults.analysis_width
 #define DEFAULT_MAX_FEATURES kDefaults.max_features
 #define DEFAULT_MOTION_MODEL GST_STABLEFLOW_MOTION_RIGID
+#define DEFAULT_POST_MESSAGES FALSE
 
 #define MIN_K 0.01
 #define MAX_WINDOW 99
@@ -84,6 +90,8 @@ struct GstStableflowState
   std::optional < stableflow::FrameResult > current;  /* being rendered */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
   bool seen_first_buffer = false;
+  FILE *stats = NULL;           /* the stats-file, open while running */
+  bool stats_header_written = false;
 
   void drop_held ()
   {
@@ -109,6 +117,8 @@ struct _GstStableflow
   gint analysis_width;
   gint max_features;
   GstStableflowMotionModel motion_model;
+  gboolean post_messages;
+  gchar *stats_file;
 
   GstStableflowState *state;
 };
@@ -398,6 +408,38 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
   return GST_FLOW_OK;
 }
 
+/* Tells what was done to a frame: a meta on the buffer, and when asked an
+ * element message and a CSV row. */
+static void
+gst_stableflow_report (GstStableflow * self,
+    const stableflow::FrameResult & result, double warp_seconds,
+    GstBuffer * outbuf)
+{
+  GstStableflowState *st = self->state;
+  const std::vector < stableflow_gst::FrameField > fields =
+      stableflow_gst::frame_fields (result, warp_seconds);
+  GstStructure *s = stableflow_gst::frame_structure (fields,
+      GST_BUFFER_PTS (outbuf));
+  stableflow_gst::attach_frame_meta (outbuf, s);
+
+  if (st->stats) {
+    if (!st->stats_header_written) {
+      stableflow_gst::write_csv_header (st->stats, fields);
+      st->stats_header_written = true;
+    }
+    stableflow_gst::write_csv_row (st->stats, fields, GST_BUFFER_PTS (outbuf));
+  }
+
+  GST_OBJECT_LOCK (self);
+  const gboolean post = self->post_messages;
+  GST_OBJECT_UNLOCK (self);
+  if (post)
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
+  else
+    gst_structure_free (s);
+}
+
 /* Renders the oldest held frame with `result` into a new output buffer. */
 static GstFlowReturn
 gst_stableflow_render (GstStableflow * self,
@@ -426,9 +468,14 @@ gst_stableflow_render (GstStableflow * self,
   GstFlowReturn ret = klass->prepare_output_buffer (trans, input, outbuf);
   if (ret == GST_FLOW_OK) {
     st->current = result;
+    const auto start = std::chrono::steady_clock::now ();
     ret = klass->transform (trans, input, *outbuf);
+    const double warp_seconds = std::chrono::duration < double >
+        (std::chrono::steady_clock::now () - start).count ();
     st->current.reset ();
-    if (ret != GST_FLOW_OK) {
+    if (ret == GST_FLOW_OK) {
+      gst_stableflow_report (self, result, warp_seconds, *outbuf);
+    } else {
       gst_buffer_unref (*outbuf);
       *outbuf = NULL;
     }
@@ -569,9 +616,34 @@ gst_stableflow_propose_allocation (GstBaseTransform * trans,
 }
 
 static gboolean
+gst_stableflow_start (GstBaseTransform * trans)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  GST_OBJECT_LOCK (self);
+  gchar *path = g_strdup (self->stats_file);
+  GST_OBJECT_UNLOCK (self);
+  if (path && *path) {
+    self->state->stats = fopen (path, "w");
+    if (!self->state->stats) {
+      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+          ("Could not open \"%s\" for writing.", path), GST_ERROR_SYSTEM);
+      g_free (path);
+      return FALSE;
+    }
+    self->state->stats_header_written = false;
+  }
+  g_free (path);
+  return TRUE;
+}
+
+static gboolean
 gst_stableflow_stop (GstBaseTransform * trans)
 {
   GstStableflow *self = GST_STABLEFLOW (trans);
+  if (self->state->stats) {
+    fclose (self->state->stats);
+    self->state->stats = NULL;
+  }
   self->state->drop_held ();
   self->state->stabilizer.reset ();
   self->state->reported_latency = GST_CLOCK_TIME_NONE;
@@ -629,6 +701,13 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_MOTION_MODEL:
       self->motion_model = (GstStableflowMotionModel) g_value_get_enum (value);
       break;
+    case PROP_POST_MESSAGES:
+      self->post_messages = g_value_get_boolean (value);
+      break;
+    case PROP_STATS_FILE:
+      g_free (self->stats_file);
+      self->stats_file = g_value_dup_string (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -677,6 +756,12 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_MOTION_MODEL:
       g_value_set_enum (value, self->motion_model);
       break;
+    case PROP_POST_MESSAGES:
+      g_value_set_boolean (value, self->post_messages);
+      break;
+    case PROP_STATS_FILE:
+      g_value_set_string (value, self->stats_file);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -690,6 +775,7 @@ gst_stableflow_finalize (GObject * object)
   GstStableflow *self = GST_STABLEFLOW (object);
   self->state->drop_held ();
   delete self->state;
+  g_free (self->stats_file);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -764,6 +850,18 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "Camera motion estimated and corrected",
           GST_TYPE_STABLEFLOW_MOTION_MODEL, DEFAULT_MOTION_MODEL, playing));
 
+  g_object_class_install_property (gobject_class, PROP_POST_MESSAGES,
+      g_param_spec_boolean ("post-messages", "Post messages",
+          "Post an element message \"" STABLEFLOW_FRAME_STRUCTURE_NAME "\" "
+          "per frame with its motion, paths, correction, features, inliers "
+          "and timings (each output buffer carries the same in a \""
+          STABLEFLOW_FRAME_META_NAME "\" meta)", DEFAULT_POST_MESSAGES,
+          playing));
+  g_object_class_install_property (gobject_class, PROP_STATS_FILE,
+      g_param_spec_string ("stats-file", "Statistics file",
+          "CSV file to write the per-frame figures to (none if unset)", NULL,
+          ready));
+
   gst_element_class_set_static_metadata (element_class,
       "StableFlow video stabilizer", "Filter/Effect/Video",
       "Removes camera shake in real time with a critically damped "
@@ -782,6 +880,7 @@ gst_stableflow_class_init (GstStableflowClass * klass)
   trans_class->query = GST_DEBUG_FUNCPTR (gst_stableflow_query);
   trans_class->propose_allocation =
       GST_DEBUG_FUNCPTR (gst_stableflow_propose_allocation);
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_stableflow_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_stableflow_stop);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_stableflow_set_info);
   filter_class->transform_frame =
@@ -808,6 +907,7 @@ gst_stableflow_init (GstStableflow * self)
   self->analysis_width = DEFAULT_ANALYSIS_WIDTH;
   self->max_features = DEFAULT_MAX_FEATURES;
   self->motion_model = DEFAULT_MOTION_MODEL;
+  self->post_messages = DEFAULT_POST_MESSAGES;
   self->state = new GstStableflowState ();
 
   /* A frame dropped for QoS would break the chain of motion estimates and

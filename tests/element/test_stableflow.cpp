@@ -17,6 +17,7 @@
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
+#include <glib/gstdio.h>
 
 #define FPS 30
 #define FRAME_DURATION (GST_SECOND / FPS)
@@ -565,6 +566,71 @@ GST_START_TEST (test_window_is_fixed_while_playing)
 
 GST_END_TEST;
 
+GST_START_TEST (test_per_frame_figures)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  gchar *csv = g_build_filename (g_get_tmp_dir (), "stableflow-stats.csv",
+      NULL);
+  gchar *settings = g_strdup_printf ("post-messages=true stats-file=%s", csv);
+  GstHarness *h = harness_for (&info, settings);
+  GstBus *bus = gst_bus_new ();
+  gst_element_set_bus (h->element, bus);
+  const guint n = 30;
+  for (guint i = 0; i < n; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  gst_harness_push_event (h, gst_event_new_eos ());
+
+  guint valid = 0;
+  for (guint i = 0; i < n; ++i) {
+    /* The meta on the buffer... */
+    GstBuffer *buf = gst_harness_pull (h);
+    GstCustomMeta *meta = gst_buffer_get_custom_meta (buf,
+        "StableflowFrameMeta");
+    fail_unless (meta != NULL, "frame %u has no meta", i);
+    const GstStructure *s = gst_custom_meta_get_structure (meta);
+    gint frame, inliers, motion_valid;
+    gdouble cx, zoom;
+    fail_unless (gst_structure_get_int (s, "frame", &frame));
+    fail_unless_equals_int (frame, i);
+    fail_unless (gst_structure_get_int (s, "inliers", &inliers));
+    fail_unless (gst_structure_get_int (s, "motion-valid", &motion_valid));
+    fail_unless (gst_structure_get_double (s, "correction-dx", &cx));
+    fail_unless (gst_structure_get_double (s, "zoom", &zoom));
+    fail_unless (zoom > 1.0);
+    valid += motion_valid;
+    gst_buffer_unref (buf);
+
+    /* ...and the same figures as a message. */
+    GstMessage *msg = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT);
+    fail_unless (msg != NULL, "no message for frame %u", i);
+    const GstStructure *ms = gst_message_get_structure (msg);
+    fail_unless (gst_structure_has_name (ms, "stableflow-frame"));
+    guint64 pts;
+    fail_unless (gst_structure_get_uint64 (ms, "pts", &pts));
+    fail_unless_equals_uint64 (pts, i * FRAME_DURATION);
+    gst_message_unref (msg);
+  }
+  /* The first frame has nothing to compare with; the rest are textured. */
+  fail_unless_equals_int (valid, n - 1);
+  gst_element_set_bus (h->element, NULL);
+  gst_object_unref (bus);
+  gst_harness_teardown (h);
+
+  /* The CSV: a header and a row a frame. */
+  gchar *text = NULL;
+  fail_unless (g_file_get_contents (csv, &text, NULL, NULL));
+  gchar **lines = g_strsplit (g_strstrip (text), "\n", -1);
+  fail_unless_equals_int (g_strv_length (lines), n + 1);
+  fail_unless (g_str_has_prefix (lines[0], "pts,frame,"));
+  g_strfreev (lines);
+  g_free (text);
+  g_unlink (csv);
+  g_free (csv);
+  g_free (settings);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -586,6 +652,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_refuses_caps_it_cannot_take);
   tcase_add_test (tc, test_property_changes_while_streaming);
   tcase_add_test (tc, test_window_is_fixed_while_playing);
+  tcase_add_test (tc, test_per_frame_figures);
   return s;
 }
 
