@@ -7,7 +7,8 @@
  *
  * Applies pseudo-random camera shake with known parameters: band-limited
  * translation and rotation (a sum of sinusoids with seeded phases) and
- * optional jolts.  The same seed gives the same shake on any machine.  A
+ * optional jolts, and optionally the noise a stabilizer must cope with
+ * (Gaussian blur, additive white Gaussian noise, salt and pepper).  The same seed gives the same shake on any machine.  A
  * slight zoom keeps the shaken frame free of empty borders.  Each output
  * buffer carries the transform applied in a custom meta
  * (#GST_SHAKE_META_NAME), and `location` writes the same as CSV rows.
@@ -25,6 +26,7 @@
 
 #include "format_planes.h"
 #include "stableflow/border.h"
+#include "stableflow/noise.h"
 #include "stableflow/shake.h"
 #include "stableflow/warper.h"
 
@@ -43,6 +45,9 @@ enum
   PROP_JOLT_AMPLITUDE,
   PROP_ZOOM,
   PROP_LOCATION,
+  PROP_AWGN_SIGMA,
+  PROP_SALT_PEPPER,
+  PROP_BLUR_SIGMA,
 };
 
 #define DEFAULT_SEED 1
@@ -68,6 +73,7 @@ struct _GstShake
   gdouble jolt_amplitude;
   gboolean zoom;
   gchar *location;
+  stableflow::NoiseSettings noise;
 
   /* streaming state */
   guint64 frame_count;
@@ -101,7 +107,8 @@ shake_meta_api_type (void)
 }
 
 static stableflow::ShakeSettings
-gst_shake_snapshot (GstShake * self, gboolean * zoom)
+gst_shake_snapshot (GstShake * self, gboolean * zoom,
+    stableflow::NoiseSettings * noise)
 {
   stableflow::ShakeSettings s;
   GST_OBJECT_LOCK (self);
@@ -113,6 +120,7 @@ gst_shake_snapshot (GstShake * self, gboolean * zoom)
   s.jolt_rate = self->jolt_rate;
   s.jolt_amplitude = self->jolt_amplitude;
   *zoom = self->zoom;
+  *noise = self->noise;
   GST_OBJECT_UNLOCK (self);
   return s;
 }
@@ -135,8 +143,9 @@ gst_shake_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
 {
   GstShake *self = GST_SHAKE (filter);
   gboolean use_zoom;
+  stableflow::NoiseSettings noise;
   const stableflow::ShakeSettings settings = gst_shake_snapshot (self,
-      &use_zoom);
+      &use_zoom, &noise);
   const stableflow::ShakeGenerator generator (settings);
   const double t = gst_shake_frame_time (self, in->buffer);
   const stableflow::Similarity shake = generator.at (t);
@@ -158,6 +167,13 @@ gst_shake_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
         cv::Size (width, height), src.size ());
     stableflow::warp_plane (src, dst, m, stableflow::BorderMode::kReplicate,
         cv::Scalar ());
+    if (noise.any ()) {
+      /* A different, repeatable noise for each frame and plane. */
+      const guint64 noise_seed = settings.seed * 1000003ull +
+          self->frame_count * 16ull + p;
+      stableflow::add_noise (dst, noise, noise_seed,
+          (double) dst.cols / width);
+    }
   }
 
   /* Ground truth, in the output frame's pixels. */
@@ -250,6 +266,15 @@ gst_shake_set_property (GObject * object, guint prop_id,
       g_free (self->location);
       self->location = g_value_dup_string (value);
       break;
+    case PROP_AWGN_SIGMA:
+      self->noise.awgn_sigma = g_value_get_double (value);
+      break;
+    case PROP_SALT_PEPPER:
+      self->noise.salt_pepper = g_value_get_double (value);
+      break;
+    case PROP_BLUR_SIGMA:
+      self->noise.blur_sigma = g_value_get_double (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -291,6 +316,15 @@ gst_shake_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_LOCATION:
       g_value_set_string (value, self->location);
+      break;
+    case PROP_AWGN_SIGMA:
+      g_value_set_double (value, self->noise.awgn_sigma);
+      break;
+    case PROP_SALT_PEPPER:
+      g_value_set_double (value, self->noise.salt_pepper);
+      break;
+    case PROP_BLUR_SIGMA:
+      g_value_set_double (value, self->noise.blur_sigma);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -363,6 +397,19 @@ gst_shake_class_init (GstShakeClass * klass)
       g_param_spec_string ("location", "Location",
           "CSV file to write each frame's applied shake to (none if unset)",
           NULL, ready));
+
+  g_object_class_install_property (gobject_class, PROP_AWGN_SIGMA,
+      g_param_spec_double ("awgn-sigma", "AWGN sigma",
+          "Standard deviation of additive white Gaussian noise, in 8-bit "
+          "levels (0: none)", 0.0, 255.0, 0.0, playing));
+  g_object_class_install_property (gobject_class, PROP_SALT_PEPPER,
+      g_param_spec_double ("salt-pepper", "Salt and pepper",
+          "Fraction of samples set to black or white (0: none)", 0.0, 1.0,
+          0.0, playing));
+  g_object_class_install_property (gobject_class, PROP_BLUR_SIGMA,
+      g_param_spec_double ("blur-sigma", "Blur sigma",
+          "Standard deviation of a Gaussian blur, in pixels (0: none)", 0.0,
+          50.0, 0.0, playing));
 
   gst_element_class_set_static_metadata (element_class,
       "Camera shake generator", "Filter/Effect/Video",

@@ -3,6 +3,7 @@ core_sources = files(
   'stableflow/frame_clock.cpp',
   'stableflow/gaussian_window.cpp',
   'stableflow/motion_estimator.cpp',
+  'stableflow/noise.cpp',
   'stableflow/shake.cpp',
   'stableflow/spring_damper.cpp',
   'stableflow/stabilizer.cpp',

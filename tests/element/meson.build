@@ -1,5 +1,5 @@
 if gst_check_dep.found()
-  element_tests = ['test_stableflow']
+  element_tests = ['test_stableflow', 'test_shake']
   foreach name : element_tests
     exe = executable(name, name + '.cpp',
       dependencies : [stableflow_core_dep, gst_check_dep, gst_video_dep])
