@@ -68,9 +68,13 @@ GST_START_TEST (test_meta_is_the_applied_shake)
   s.translation = 5;
   s.rotation = 0;
   const stableflow::ShakeGenerator generator (s);
-  for (guint i = 0; i < dx.size (); ++i)
-    fail_unless (std::fabs (dx[i] - generator.at (i / 30.0).dx) < 1e-9,
-        "frame %u: meta says %f", i, dx[i]);
+  for (guint i = 0; i < dx.size (); ++i) {
+    /* The shake is a function of the PTS, which videotestsrc rounds to ns. */
+    const double t =
+        (double) gst_util_uint64_scale (i, GST_SECOND, 30) / GST_SECOND;
+    fail_unless (std::fabs (dx[i] - generator.at (t).dx) < 1e-9,
+        "frame %u: meta says %f, generator %f", i, dx[i], generator.at (t).dx);
+  }
 }
 
 GST_END_TEST;
