@@ -13,3 +13,11 @@ foreach name : core_tests
 endforeach
 
 subdir('element')
+
+# The evaluation tool (Python: numpy, OpenCV, matplotlib from Debian).
+debian_python = find_program('/usr/bin/python3', required : false)
+if debian_python.found()
+  test('test_eval', debian_python,
+    args : [files('eval/test_eval.py')],
+    suite : 'tools', timeout : 300)
+endif

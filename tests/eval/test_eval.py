@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""The evaluation tool's measures on clips with a known answer."""
+import importlib.machinery
+import importlib.util
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import cv2
+import numpy as np
+
+TOOL = os.path.join(os.path.dirname(__file__), "..", "..", "tools", "stableflow-eval")
+loader = importlib.machinery.SourceFileLoader("sfeval", TOOL)
+spec = importlib.util.spec_from_loader("sfeval", loader)
+sfeval = importlib.util.module_from_spec(spec)
+loader.exec_module(sfeval)
+
+
+def texture(w, h, seed=1):
+    rng = np.random.default_rng(seed)
+    fine = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 1.5)
+    coarse = cv2.GaussianBlur(rng.random((h, w)).astype(np.float32), (0, 0), 6)
+    img = cv2.normalize(fine + coarse, None, 30, 230, cv2.NORM_MINMAX)
+    return img.astype(np.uint8)
+
+
+def shifted(scene, dx, dy, w=320, h=240, angle=0.0, border=None):
+    """A w x h view of scene, content moved by (dx, dy) and angle degrees."""
+    c = ((scene.shape[1] - 1) / 2, (scene.shape[0] - 1) / 2)
+    m = cv2.getRotationMatrix2D(c, -angle, 1.0)
+    m[0, 2] += dx - (scene.shape[1] - w) / 2
+    m[1, 2] += dy - (scene.shape[0] - h) / 2
+    mode = cv2.BORDER_REFLECT if border is None else cv2.BORDER_CONSTANT
+    return cv2.warpAffine(scene, m, (w, h), borderMode=mode, borderValue=0)
+
+
+def write_clip(path, frames, fps=30):
+    out = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"FFV1"), fps,
+                          (frames[0].shape[1], frames[0].shape[0]))
+    for f in frames:
+        out.write(cv2.cvtColor(f, cv2.COLOR_GRAY2BGR))
+    out.release()
+
+
+class Measures(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.scene = texture(480, 400)
+        cls.tmp = tempfile.mkdtemp()
+
+    def test_known_shift_is_measured(self):
+        a = shifted(self.scene, 0, 0)
+        b = shifted(self.scene, 6.0, -3.5)
+        reg = sfeval.Registrar((320, 240))
+        dx, dy, da, s = sfeval.motion_params(reg.register("a", a, "b", b))
+        self.assertAlmostEqual(dx, 6.0, delta=0.1)
+        self.assertAlmostEqual(dy, -3.5, delta=0.1)
+        self.assertAlmostEqual(da, 0.0, delta=0.02)
+        c = shifted(self.scene, 0, 0, angle=1.5)
+        _, _, da, _ = sfeval.motion_params(reg.register("a", a, "c", c))
+        self.assertAlmostEqual(da, 1.5, delta=0.02)
+
+    def test_static_clip_is_perfectly_steady(self):
+        frame = shifted(self.scene, 0, 0)
+        frames = [frame] * 20
+        whole, valid, fraction = sfeval.itf(frames)
+        self.assertEqual(whole, 99.0)  # identical frames
+        self.assertAlmostEqual(fraction, 1.0)
+        motions = sfeval.frame_motions(frames, sfeval.Registrar((320, 240)), "s")
+        self.assertLess(np.abs(motions).max(), 0.05)
+
+    def test_black_borders_are_excluded_from_valid_itf(self):
+        # Jittering frames with black borders: whole-frame PSNR is inflated
+        # by the identical black areas; the valid region is not.
+        frames = [shifted(self.scene, 10 * (i % 2), 0, border=True) for i in range(10)]
+        for f in frames:
+            f[:, :24] = 0
+            f[:, -24:] = 0
+        whole, valid, fraction = sfeval.itf(frames)
+        self.assertLess(fraction, 0.86)
+        self.assertGreater(fraction, 0.7)
+        self.assertGreater(whole, valid + 0.5)
+        border = sfeval.border_mask(frames[0])
+        self.assertTrue(border[:, :24].all())
+        self.assertFalse(border[100:140, 150:170].any())
+
+    def test_stability_prefers_the_smooth_path(self):
+        t = np.arange(300)
+        smooth = np.stack([np.full(300, 0.5), np.zeros(300), np.zeros(300)], 1)  # a pan
+        shaky = smooth.copy()
+        shaky[:, 0] += 3 * np.sin(2 * np.pi * 7 * t / 30)
+        s_smooth, _ = sfeval.stability(smooth)
+        s_shaky, _ = sfeval.stability(shaky)
+        self.assertGreater(s_smooth, 0.95)
+        self.assertLess(s_shaky, 0.5)
+
+    def test_lag_is_found(self):
+        ramp = np.clip(np.arange(200) - 50.0, 0, 100)
+        self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
+        self.assertEqual(sfeval.lag_frames(ramp, ramp), 0)
+
+    def test_end_to_end_with_truth(self):
+        # A static scene shaken by a known jitter, "stabilized" by undoing
+        # exactly half of it: the residual must be half the input's.
+        rng = np.random.default_rng(4)
+        shake = rng.normal(0, 4, (40, 2))
+        shaky = [shifted(self.scene, *s) for s in shake]
+        half = [shifted(self.scene, *(s / 2)) for s in shake]
+        paths = {n: os.path.join(self.tmp, n) for n in ["in.avi", "out.avi", "t.csv"]}
+        write_clip(paths["in.avi"], shaky)
+        write_clip(paths["out.avi"], half)
+        with open(paths["t.csv"], "w") as f:
+            f.write("frame,time,dx,dy,angle,zoom\n")
+            for i, (dx, dy) in enumerate(shake):
+                f.write(f"{i},{i / 30},{dx},{dy},0,1\n")
+        out_dir = os.path.join(self.tmp, "report")
+        subprocess.run([sys.executable, TOOL, paths["out.avi"], "--original",
+                        paths["in.avi"], "--truth", paths["t.csv"], "--out", out_dir],
+                       check=True, stdout=subprocess.DEVNULL)
+        report = json.load(open(os.path.join(out_dir, "report.json")))
+        ratio = report["jitter_px"] / report["jitter_in_px"]
+        self.assertAlmostEqual(ratio, 0.5, delta=0.08)
+        self.assertAlmostEqual(report["cropping"], 1.0, delta=0.02)
+        self.assertGreater(report["distortion_worst"], 0.98)
+        for name in ["mean.png", "trajectories.png", "trajectories.csv"]:
+            self.assertTrue(os.path.getsize(os.path.join(out_dir, name)) > 0)
+        self.assertIsNotNone(cv2.imread(os.path.join(out_dir, "trajectories.png")))
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
