@@ -1,2 +1,11 @@
 synthetic_eval = executable('stableflow-synthetic-eval', 'synthetic_eval.cpp',
   dependencies : stableflow_core_dep)
+make_clip = executable('stableflow-make-clip', 'make_clip.cpp',
+  dependencies : stableflow_core_dep)
+# OpenCV's videostab (from the contrib modules Debian ships) as a peer for
+# the benchmark.
+if meson.get_compiler('cpp').has_header('opencv2/videostab.hpp',
+    dependencies : opencv_dep)
+  videostab_peer = executable('stableflow-videostab-peer', 'videostab_peer.cpp',
+    dependencies : opencv_dep)
+endif

@@ -62,17 +62,62 @@ Split split(const std::vector<double>& v, int radius) {
 
 }  // namespace
 
+SyntheticVideo::SyntheticVideo(const SyntheticClip& clip, cv::Mat scene)
+    : clip_(clip),
+      shake_(clip.shake),
+      pan_(pan_offsets(clip,
+                       static_cast<int>(std::lround(clip.seconds * clip.fps)))) {
+  const double travel = pan_.empty() ? 0.0 : std::fabs(pan_.back());
+  const cv::Size need(clip.width + static_cast<int>(travel) + 200,
+                      clip.height + 200);
+  if (scene.empty()) {
+    scene_ = make_texture(need, 11);
+  } else {
+    // Tile a photo that is too small (mirrored, so the seams are smooth).
+    cv::Mat tiled = scene;
+    while (tiled.cols < need.width || tiled.rows < need.height) {
+      cv::Mat flipped, wide, tall;
+      cv::flip(tiled, flipped, 1);
+      cv::hconcat(tiled, flipped, wide);
+      cv::flip(wide, flipped, 0);
+      cv::vconcat(wide, flipped, tall);
+      tiled = tall;
+    }
+    scene_ = tiled(cv::Rect(0, 0, need.width, need.height)).clone();
+  }
+  if (clip.moving_object)
+    object_ = make_texture(cv::Size(clip.height / 3, clip.height / 3), 23);
+}
+
+Similarity SyntheticVideo::render(int i, cv::Mat& frame) const {
+  const double t = i / clip_.fps;
+  const double travel = pan_.empty() ? 0.0 : std::fabs(pan_.back());
+  Similarity camera;
+  camera.dx = travel / 2 - pan_[i];  // the scene moves left as we pan right
+  const Similarity shake = shake_.at(t);
+  if (!object_.empty()) {
+    // The object moves across the scene (not with the camera): draw it into
+    // a copy of the scene, so that it shakes with the background.
+    cv::Mat scene = scene_.clone();
+    const double u = std::fmod(t / std::max(clip_.seconds, 1e-9), 1.0);
+    const int x = static_cast<int>((scene.cols - object_.cols) * u);
+    const int y = (scene.rows - object_.rows) / 2;
+    object_.copyTo(scene(cv::Rect(x, y, object_.cols, object_.rows)));
+    render_view(scene, compose(camera, shake), cv::Size(clip_.width, clip_.height),
+                frame);
+  } else {
+    render_view(scene_, compose(camera, shake),
+                cv::Size(clip_.width, clip_.height), frame);
+  }
+  if (clip_.noise.any()) add_noise(frame, clip_.noise, clip_.shake.seed * 7919 + i);
+  return shake;
+}
+
 SyntheticScore run_synthetic(const SyntheticClip& clip,
                              const StabilizerSettings& settings) {
   SyntheticScore score;
-  const int frames = static_cast<int>(std::lround(clip.seconds * clip.fps));
-  const std::vector<double> pan = pan_offsets(clip, frames);
-  const double travel = frames ? std::fabs(pan.back()) : 0.0;
-  const cv::Mat scene = make_texture(
-      cv::Size(clip.width + static_cast<int>(travel) + 200, clip.height + 200),
-      11);
-  const ShakeGenerator shake(clip.shake);
-
+  const SyntheticVideo video(clip);
+  const int frames = video.frames();
   Stabilizer stabilizer(clip.width, clip.height, settings);
   std::vector<Similarity> shakes;
   std::vector<FrameResult> results;
@@ -81,13 +126,8 @@ SyntheticScore run_synthetic(const SyntheticClip& clip,
     while (auto r = stabilizer.pop(draining)) results.push_back(*r);
   };
   for (int i = 0; i < frames; ++i) {
-    const double t = i / clip.fps;
-    Similarity camera;
-    camera.dx = travel / 2 - pan[i];  // the scene moves left as we pan right
-    shakes.push_back(shake.at(t));
-    render_view(scene, compose(camera, shakes.back()),
-                cv::Size(clip.width, clip.height), frame);
-    stabilizer.push({frame, PixelOrder::kGray}, t);
+    shakes.push_back(video.render(i, frame));
+    stabilizer.push({frame, PixelOrder::kGray}, i / clip.fps);
     collect(false);
   }
   collect(true);

@@ -1,6 +1,9 @@
 // Stabilizes a synthetic clip with known shake and scores what is left.
 #pragma once
 
+#include <opencv2/core.hpp>
+
+#include "noise.h"
 #include "shake.h"
 #include "stabilizer.h"
 
@@ -15,6 +18,28 @@ struct SyntheticClip {
   double seconds = 10.0;
   double pan_speed = 20.0;  // pixels a second
   ShakeSettings shake;
+  bool moving_object = false;  // a textured square crossing the frame
+  NoiseSettings noise;         // added to every frame after the shake
+};
+
+// Renders the clip's frames: the intended pan, the shake, the object and
+// the noise, each known.
+class SyntheticVideo {
+ public:
+  // `scene`: a gray image to pan over, large enough or it is tiled; empty
+  // for a generated texture.
+  explicit SyntheticVideo(const SyntheticClip& clip, cv::Mat scene = {});
+  int frames() const { return static_cast<int>(pan_.size()); }
+  // Renders frame i into `frame` (gray) and returns the shake applied to it.
+  Similarity render(int i, cv::Mat& frame) const;
+  // The intended camera motion at frame i (the pan), in pixels.
+  double pan_at(int i) const { return pan_[i]; }
+
+ private:
+  SyntheticClip clip_;
+  cv::Mat scene_, object_;
+  ShakeGenerator shake_;
+  std::vector<double> pan_;
 };
 
 // The output's deviation from the intended path is exact here, because the
