@@ -60,6 +60,7 @@ enum
   PROP_MOTION_MODEL,
   PROP_POST_MESSAGES,
   PROP_STATS_FILE,
+  PROP_DENOISE,
 };
 
 /* The defaults are the core's, so that the element and the library agree. */
@@ -119,6 +120,7 @@ struct _GstStableflow
   GstStableflowMotionModel motion_model;
   gboolean post_messages;
   gchar *stats_file;
+  GstStableflowDenoise denoise;
 
   GstStableflowState *state;
 };
@@ -204,6 +206,30 @@ gst_stableflow_damping_get_type (void)
   return type;
 }
 
+#define GST_TYPE_STABLEFLOW_DENOISE (gst_stableflow_denoise_get_type ())
+static GType
+gst_stableflow_denoise_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_DENOISE_NONE, "No denoising", "none"},
+    {GST_STABLEFLOW_DENOISE_MEDIAN, "3x3 median (salt and pepper noise)",
+        "median"},
+    {GST_STABLEFLOW_DENOISE_GAUSSIAN, "Gaussian blur, sigma 1 (AWGN)",
+        "gaussian"},
+    {GST_STABLEFLOW_DENOISE_BILATERAL, "Bilateral filter (edge-preserving)",
+        "bilateral"},
+    {GST_STABLEFLOW_DENOISE_NLMEANS,
+        "Non-local means (strong AWGN; slow)", "nlmeans"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstStableflowDenoise", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
 /* ---- settings ---- */
 
 static gint
@@ -211,6 +237,9 @@ odd_window (gint window)
 {
   return (window % 2 == 0) ? window + 1 : window;
 }
+
+static_assert ((int) stableflow::Denoiser::kNlMeans ==
+    GST_STABLEFLOW_DENOISE_NLMEANS, "denoise enums must match");
 
 /* A consistent copy of the properties, taken under the lock once a frame. */
 static stableflow::StabilizerSettings
@@ -250,6 +279,7 @@ gst_stableflow_snapshot (GstStableflow * self)
       s.model = stableflow::MotionModel::kRigid;
       break;
   }
+  s.denoise = static_cast < stableflow::Denoiser > (self->denoise);
   GST_OBJECT_UNLOCK (self);
   return s;
 }
@@ -708,6 +738,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
       g_free (self->stats_file);
       self->stats_file = g_value_dup_string (value);
       break;
+    case PROP_DENOISE:
+      self->denoise = (GstStableflowDenoise) g_value_get_enum (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -761,6 +794,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_STATS_FILE:
       g_value_set_string (value, self->stats_file);
+      break;
+    case PROP_DENOISE:
+      g_value_set_enum (value, self->denoise);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -850,6 +886,11 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "Camera motion estimated and corrected",
           GST_TYPE_STABLEFLOW_MOTION_MODEL, DEFAULT_MOTION_MODEL, playing));
 
+  g_object_class_install_property (gobject_class, PROP_DENOISE,
+      g_param_spec_enum ("denoise", "Denoise",
+          "Denoising of the image motion is estimated on (the output is "
+          "never denoised)", GST_TYPE_STABLEFLOW_DENOISE,
+          GST_STABLEFLOW_DENOISE_NONE, playing));
   g_object_class_install_property (gobject_class, PROP_POST_MESSAGES,
       g_param_spec_boolean ("post-messages", "Post messages",
           "Post an element message \"" STABLEFLOW_FRAME_STRUCTURE_NAME "\" "
@@ -890,6 +931,8 @@ gst_stableflow_class_init (GstStableflowClass * klass)
   gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_MOTION_MODEL,
       (GstPluginAPIFlags) 0);
   gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_DAMPING,
+      (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_DENOISE,
       (GstPluginAPIFlags) 0);
 }
 

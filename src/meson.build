@@ -1,5 +1,6 @@
 core_sources = files(
   'stableflow/border.cpp',
+  'stableflow/denoise.cpp',
   'stableflow/frame_clock.cpp',
   'stableflow/gaussian_window.cpp',
   'stableflow/motion_estimator.cpp',

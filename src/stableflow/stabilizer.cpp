@@ -66,8 +66,9 @@ void Stabilizer::push(const AnalysisInput& input,
   const double factor =
       make_analysis_image(input.plane, input.order, settings_.analysis_width,
                           resize_scratch_, gray_);
+  denoise_analysis(gray_, denoised_, settings_.denoise);
   if (discontinuous) estimator_->reset();
-  r.estimate = estimator_->estimate(gray_);
+  r.estimate = estimator_->estimate(denoised_);
   r.estimate_seconds = std::chrono::duration<double>(
                            std::chrono::steady_clock::now() - start)
                            .count();

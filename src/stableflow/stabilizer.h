@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "border.h"
+#include "denoise.h"
 #include "frame_clock.h"
 #include "motion_estimator.h"
 #include "spring_damper.h"
@@ -27,6 +28,7 @@ struct StabilizerSettings {
   int analysis_width = 480;  // pixels; 0 = full width
   int max_features = 200;
   MotionModel model = MotionModel::kRigid;
+  Denoiser denoise = Denoiser::kNone;  // on the analysis image only
 
   int radius() const { return window > 1 ? (window - 1) / 2 : 0; }
 };
@@ -89,7 +91,7 @@ class Stabilizer {
   std::deque<FrameResult> frames_;
   std::deque<Similarity> physics_window_;  // frames_' first-pass paths
   size_t popped_in_history_ = 0;
-  cv::Mat resize_scratch_, gray_;
+  cv::Mat resize_scratch_, gray_, denoised_;
 };
 
 }  // namespace stableflow

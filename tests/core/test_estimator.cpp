@@ -2,7 +2,9 @@
 #include <cmath>
 
 #include "check.h"
+#include "stableflow/denoise.h"
 #include "stableflow/motion_estimator.h"
+#include "stableflow/noise.h"
 #include "stableflow/synthetic_scene.h"
 
 using namespace stableflow;
@@ -107,6 +109,48 @@ TEST(analysis_image_is_downscaled_and_gray) {
   CHECK_NEAR(make_analysis_image(small, PixelOrder::kGray, 480, scratch, gray),
              1.0, 0);
   CHECK(gray.cols == 120);
+}
+
+TEST(median_denoising_recovers_motion_under_salt_and_pepper) {
+  const cv::Mat scene = make_texture(cv::Size(900, 700), 7);
+  Similarity b;
+  b.dx = 4.2;
+  b.dy = -2.5;
+  cv::Mat f0, f1;
+  render_view(scene, {}, cv::Size(640, 360), f0);
+  render_view(scene, b, cv::Size(640, 360), f1);
+  NoiseSettings noise;
+  noise.salt_pepper = 0.2;
+  add_noise(f0, noise, 1);
+  add_noise(f1, noise, 2);
+  int inliers[2];
+  for (Denoiser d : {Denoiser::kNone, Denoiser::kMedian}) {
+    LkMotionEstimator estimator;
+    cv::Mat c0, c1;
+    denoise_analysis(f0, c0, d);
+    denoise_analysis(f1, c1, d);
+    estimator.estimate(c0);
+    const MotionEstimate e = estimator.estimate(c1);
+    inliers[d == Denoiser::kMedian] = e.inliers;
+    if (d == Denoiser::kMedian) {
+      CHECK(e.valid);
+      CHECK_NEAR(e.motion.dx, 4.2, 0.3);
+      CHECK_NEAR(e.motion.dy, -2.5, 0.3);
+    }
+  }
+  std::printf("  inliers without denoising %d, with median %d\n", inliers[0],
+              inliers[1]);
+  CHECK_LT(inliers[0], inliers[1]);
+}
+
+TEST(every_denoiser_keeps_size_and_type) {
+  cv::Mat in(90, 160, CV_8U), out;
+  cv::RNG(5).fill(in, cv::RNG::UNIFORM, 0, 256);
+  for (Denoiser d : {Denoiser::kNone, Denoiser::kMedian, Denoiser::kGaussian,
+                     Denoiser::kBilateral, Denoiser::kNlMeans}) {
+    denoise_analysis(in, out, d);
+    CHECK(out.size() == in.size() && out.type() == in.type());
+  }
 }
 
 TEST_MAIN()

@@ -90,13 +90,17 @@ class Measures(unittest.TestCase):
 
     def test_stability_prefers_the_smooth_path(self):
         t = np.arange(300)
-        smooth = np.stack([np.full(300, 0.5), np.zeros(300), np.zeros(300)], 1)  # a pan
-        shaky = smooth.copy()
-        shaky[:, 0] += 3 * np.sin(2 * np.pi * 7 * t / 30)
-        s_smooth, _ = sfeval.stability(smooth)
-        s_shaky, _ = sfeval.stability(shaky)
-        self.assertGreater(s_smooth, 0.95)
-        self.assertLess(s_shaky, 0.5)
+        still = np.zeros((300, 3))
+        shaky = still.copy()
+        shaky[:, 0] = 3 * np.sin(2 * np.pi * 7 * t / 30)  # motion, per frame
+        pan = still.copy()
+        pan[:, 0] = np.where((t > 50) & (t < 250), 2.0, 0.0)
+        shaky_pan = pan.copy()
+        shaky_pan[:, 0] += shaky[:, 0]
+        self.assertEqual(sfeval.stability(still)[0], 1.0)
+        self.assertLess(sfeval.stability(shaky)[0], 0.1)
+        self.assertGreater(sfeval.stability(pan)[0], 0.9)
+        self.assertLess(sfeval.stability(shaky_pan)[0], sfeval.stability(pan)[0])
 
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
