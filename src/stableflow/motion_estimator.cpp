@@ -11,7 +11,10 @@ namespace stableflow {
 namespace {
 
 constexpr int kPyramidLevels = 3;
-const cv::Size kLkWindow(21, 21);
+// 15x15 at 3 levels follows up to about 60 analysis pixels a frame.
+const cv::Size kLkWindow(15, 15);
+// Corners are topped up when fewer than this share of max_features remain.
+constexpr double kReplenishShare = 0.6;
 
 cv::Point2f frame_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
@@ -23,32 +26,51 @@ LkMotionEstimator::LkMotionEstimator(const LkEstimatorSettings& settings)
     : settings_(settings) {}
 
 void LkMotionEstimator::reset() {
-  previous_.release();
+  previous_size_ = cv::Size();
+  previous_pyramid_.clear();
   previous_corners_.clear();
 }
 
-void LkMotionEstimator::detect_corners(const cv::Mat& gray) {
+void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
+  const int wanted = settings_.max_features;
+  if (previous_corners_.size() >= kReplenishShare * wanted) return;
+  if (gray.cols < 8 || gray.rows < 8) return;
   // Spread the corners: a minimum distance relative to the image keeps them
-  // from clustering on one textured object, which RANSAC would then follow.
+  // from clustering on one textured object, which RANSAC would then follow;
+  // the mask keeps new corners away from the ones still tracked.
   const double min_distance =
       std::max(4.0, std::min(gray.cols, gray.rows) / 40.0);
-  previous_corners_.clear();
-  if (gray.cols < 8 || gray.rows < 8) return;
-  cv::goodFeaturesToTrack(gray, previous_corners_, settings_.max_features,
-                          settings_.quality, min_distance);
+  mask_.create(gray.size(), CV_8U);
+  mask_.setTo(255);
+  for (const cv::Point2f& p : previous_corners_)
+    cv::circle(mask_, p, static_cast<int>(min_distance), cv::Scalar(0), -1);
+  const int missing = wanted - static_cast<int>(previous_corners_.size());
+  cv::goodFeaturesToTrack(gray, fresh_, missing, settings_.quality,
+                          min_distance, mask_);
+  previous_corners_.insert(previous_corners_.end(), fresh_.begin(),
+                           fresh_.end());
 }
 
 MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
   MotionEstimate result;
-  if (!previous_.empty() && previous_.size() == gray.size() &&
-      previous_corners_.size() >= 3) {
+  if (gray.cols < 8 || gray.rows < 8) {
+    reset();
+    return result;
+  }
+  // tryReuseInputImage = false: the pyramid must own its pixels, since the
+  // caller's image (a frame buffer, a scratch resize) changes after return.
+  cv::buildOpticalFlowPyramid(gray, current_pyramid_, kLkWindow,
+                              kPyramidLevels, true, cv::BORDER_REFLECT_101,
+                              cv::BORDER_CONSTANT, false);
+  std::vector<cv::Point2f> inliers_here;
+  if (previous_size_ == gray.size() && previous_corners_.size() >= 3) {
     const cv::TermCriteria criteria(
         cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
-    cv::calcOpticalFlowPyrLK(previous_, gray, previous_corners_, tracked_,
-                             status_, errors_, kLkWindow, kPyramidLevels,
-                             criteria);
-    cv::calcOpticalFlowPyrLK(gray, previous_, tracked_, back_tracked_,
-                             back_status_, errors_, kLkWindow,
+    cv::calcOpticalFlowPyrLK(previous_pyramid_, current_pyramid_,
+                             previous_corners_, tracked_, status_, errors_,
+                             kLkWindow, kPyramidLevels, criteria);
+    cv::calcOpticalFlowPyrLK(current_pyramid_, previous_pyramid_, tracked_,
+                             back_tracked_, back_status_, errors_, kLkWindow,
                              kPyramidLevels, criteria);
     from_.clear();
     to_.clear();
@@ -60,19 +82,28 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
       from_.push_back(previous_corners_[i]);
       to_.push_back(tracked_[i]);
     }
+    std::vector<unsigned char> mask;
     result = fit_similarity(from_, to_, gray.size(), settings_.model,
-                            settings_.ransac_threshold,
-                            settings_.min_inliers);
+                            settings_.ransac_threshold, settings_.min_inliers,
+                            &mask);
+    // The inliers, where they landed, are the next frame's corners: they
+    // follow the background, and tracking them saves a corner search.
+    const cv::Rect inside(0, 0, gray.cols, gray.rows);
+    for (size_t i = 0; i < mask.size(); ++i)
+      if (mask[i] && inside.contains(cv::Point(to_[i]))) inliers_here.push_back(to_[i]);
   }
-  gray.copyTo(previous_);
-  detect_corners(previous_);
+  previous_corners_.swap(inliers_here);
+  std::swap(previous_pyramid_, current_pyramid_);
+  previous_size_ = gray.size();
+  replenish_corners(gray);
   return result;
 }
 
 MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
                               const std::vector<cv::Point2f>& to,
                               const cv::Size& size, MotionModel model,
-                              double ransac_threshold, int min_inliers) {
+                              double ransac_threshold, int min_inliers,
+                              std::vector<unsigned char>* inliers_out) {
   MotionEstimate result;
   result.features = static_cast<int>(from.size());
   if (from.size() < 3 || from.size() != to.size()) return result;
@@ -89,6 +120,7 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
   const cv::Mat m = cv::estimateAffinePartial2D(
       a, b, inlier_mask, cv::RANSAC, ransac_threshold, 2000, 0.995, 10);
   if (m.empty()) return result;
+  if (inliers_out) *inliers_out = inlier_mask;
   result.inliers = cv::countNonZero(inlier_mask);
   if (result.inliers < min_inliers) return result;
 

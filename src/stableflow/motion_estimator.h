@@ -37,17 +37,22 @@ class LkMotionEstimator final : public MotionEstimator {
   void reset() override;
 
  private:
-  void detect_corners(const cv::Mat& gray);
-  MotionEstimate fit_motion(const cv::Size& size) const;
+  void replenish_corners(const cv::Mat& gray);
 
   LkEstimatorSettings settings_;
-  cv::Mat previous_;
+  cv::Size previous_size_;
+  // Image pyramids of the previous and the current frame: each is built
+  // once and serves two trackings (forward from it, backward into it).
+  std::vector<cv::Mat> previous_pyramid_, current_pyramid_;
+  // Corners of the previous frame: the inliers tracked into it, topped up
+  // by goodFeaturesToTrack when they thin out.
   std::vector<cv::Point2f> previous_corners_;
   // Scratch kept between calls so that steady state allocates nothing.
   std::vector<cv::Point2f> tracked_, back_tracked_;
   std::vector<unsigned char> status_, back_status_;
   std::vector<float> errors_;
-  std::vector<cv::Point2f> from_, to_;
+  std::vector<cv::Point2f> from_, to_, fresh_;
+  cv::Mat mask_;
 };
 
 // Fits a similarity between point sets (centred on the frame) with RANSAC
@@ -55,7 +60,8 @@ class LkMotionEstimator final : public MotionEstimator {
 MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
                               const std::vector<cv::Point2f>& to,
                               const cv::Size& size, MotionModel model,
-                              double ransac_threshold, int min_inliers);
+                              double ransac_threshold, int min_inliers,
+                              std::vector<unsigned char>* inliers = nullptr);
 
 // Turns one plane of a frame into the gray analysis image: downscaled to at
 // most analysis_width pixels wide (never upscaled), then converted to gray

@@ -8,6 +8,11 @@ namespace stableflow {
 
 namespace {
 
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
 LkEstimatorSettings estimator_settings_from(const StabilizerSettings& s) {
   LkEstimatorSettings e;
   e.max_features = s.max_features;
@@ -69,9 +74,7 @@ void Stabilizer::push(const AnalysisInput& input,
   denoise_analysis(gray_, denoised_, settings_.denoise);
   if (discontinuous) estimator_->reset();
   r.estimate = estimator_->estimate(denoised_);
-  r.estimate_seconds = std::chrono::duration<double>(
-                           std::chrono::steady_clock::now() - start)
-                           .count();
+  r.estimate_seconds = seconds_since(start);
   if (r.estimate.valid) {
     r.estimate.motion.dx *= factor;
     r.estimate.motion.dy *= factor;
@@ -83,8 +86,10 @@ void Stabilizer::push(const AnalysisInput& input,
 
   measured_path_ = measured_path_ + r.estimate.motion;
   r.measured_path = measured_path_;
+  const auto physics_start = std::chrono::steady_clock::now();
   const double dt = clock_.step(timestamp);
   r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
+  r.smooth_seconds = seconds_since(physics_start);
   frames_.push_back(r);
   physics_window_.push_back(r.physics_path);
 }
@@ -96,12 +101,14 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
 
   FrameResult& r = frames_[position];
+  const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = gaussian_smooth_at(physics_window_, position, weights_);
   const CorrectionLimits limits =
       correction_limits(width_, height_, settings_.max_shift,
                         settings_.max_angle, settings_.model);
   r.correction = bound_correction(r.smoothed_path - r.measured_path, limits);
   r.zoom = zoom();
+  r.smooth_seconds += seconds_since(start);
   ++popped_in_history_;
   FrameResult out = r;
   trim_history();

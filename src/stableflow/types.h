@@ -58,6 +58,7 @@ struct FrameResult {
   Similarity correction;     // applied to the frame (bounded)
   double zoom = 1.0;         // extra zoom applied by the border policy
   double estimate_seconds = 0.0;  // wall time spent estimating this frame
+  double smooth_seconds = 0.0;    // wall time of both smoothing passes
 };
 
 }  // namespace stableflow
