@@ -30,6 +30,7 @@
 
 #include "gststableflow.h"
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -90,6 +91,9 @@ struct GstStableflowState
   std::deque < GstBuffer * >held;       /* input frames not yet output */
   std::optional < stableflow::FrameResult > current;  /* being rendered */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
+  /* Frames of delay of the configured stabilizer, -1 before caps: read by
+   * the LATENCY query from any thread, written by the streaming thread. */
+  std::atomic < int >delay_frames { -1 };
   bool seen_first_buffer = false;
   FILE *stats = NULL;           /* the stats-file, open while running */
   bool stats_header_written = false;
@@ -301,10 +305,8 @@ gst_stableflow_frame_duration (GstStableflow * self)
 static GstClockTime
 gst_stableflow_latency (GstStableflow * self)
 {
-  gint delay;
-  if (self->state->stabilizer) {
-    delay = self->state->stabilizer->delay_frames ();
-  } else {
+  gint delay = self->state->delay_frames.load ();
+  if (delay < 0) {
     GST_OBJECT_LOCK (self);
     delay = (odd_window (self->window) - 1) / 2;
     GST_OBJECT_UNLOCK (self);
@@ -371,6 +373,7 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   if (GST_VIDEO_INFO_FPS_N (in_info) > 0 && GST_VIDEO_INFO_FPS_D (in_info) > 0)
     frame = gst_util_uint64_scale_int (GST_SECOND,
         GST_VIDEO_INFO_FPS_D (in_info), GST_VIDEO_INFO_FPS_N (in_info));
+  st->delay_frames.store (st->stabilizer->delay_frames ());
   const GstClockTime latency = st->stabilizer->delay_frames () * frame;
   if (GST_CLOCK_TIME_IS_VALID (st->reported_latency) &&
       latency != st->reported_latency) {
@@ -676,6 +679,7 @@ gst_stableflow_stop (GstBaseTransform * trans)
   }
   self->state->drop_held ();
   self->state->stabilizer.reset ();
+  self->state->delay_frames.store (-1);
   self->state->reported_latency = GST_CLOCK_TIME_NONE;
   return TRUE;
 }

@@ -1,9 +1,25 @@
 #include "denoise.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/photo.hpp>
 
 namespace stableflow {
+
+double estimate_noise_sigma(const cv::Mat& gray) {
+  // Immerkaer (1996): the image's response to a mask that cancels smooth
+  // content and linear gradients is mostly noise; its mean absolute value,
+  // scaled, is the noise standard deviation.
+  if (gray.cols < 3 || gray.rows < 3) return 0.0;
+  static const cv::Matx33f mask(1, -2, 1, -2, 4, -2, 1, -2, 1);
+  cv::Mat response;
+  cv::filter2D(gray, response, CV_32F, mask);
+  const cv::Rect inner(1, 1, gray.cols - 2, gray.rows - 2);
+  const double sum = cv::norm(response(inner), cv::NORM_L1);
+  return std::sqrt(CV_PI / 2) * sum / (6.0 * inner.area());
+}
 
 void denoise_analysis(const cv::Mat& in, cv::Mat& out, Denoiser kind) {
   if (in.empty() || kind == Denoiser::kNone) {
@@ -23,9 +39,15 @@ void denoise_analysis(const cv::Mat& in, cv::Mat& out, Denoiser kind) {
     case Denoiser::kBilateral:
       cv::bilateralFilter(in, out, 5, 40, 5);
       break;
-    case Denoiser::kNlMeans:
-      cv::fastNlMeansDenoising(in, out, 15.0f, 7, 21);
+    case Denoiser::kNlMeans: {
+      // The filter strength must follow the noise: with h far below the
+      // noise's sigma every other patch looks unrelated and nothing is
+      // averaged.
+      const float h = static_cast<float>(
+          std::clamp(estimate_noise_sigma(in), 3.0, 150.0));
+      cv::fastNlMeansDenoising(in, out, h, 7, 21);
       break;
+    }
     case Denoiser::kNone:
       break;
   }

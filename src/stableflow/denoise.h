@@ -11,9 +11,13 @@ enum class Denoiser {
   kMedian,     // 3x3 median: removes salt and pepper, keeps edges
   kGaussian,   // sigma 1 px: lowers AWGN, softens corners
   kBilateral,  // 5 px, colour sigma 40: edge-preserving smoothing
-  kNlMeans,    // OpenCV's fastNlMeansDenoising (h 15, 7x7 in 21x21), in
-               // place of BM3D, which Debian's OpenCV does not build
+  kNlMeans,    // OpenCV's fastNlMeansDenoising (7x7 patches in 21x21, h the
+               // estimated noise sigma), in place of BM3D, which Debian's
+               // OpenCV does not build
 };
+
+// The standard deviation of the noise in an 8-bit gray image, in levels.
+double estimate_noise_sigma(const cv::Mat& gray);
 
 // Writes the denoised `in` to `out` (distinct buffers; kNone copies the
 // header only).

@@ -143,6 +143,18 @@ TEST(median_denoising_recovers_motion_under_salt_and_pepper) {
   CHECK_LT(inliers[0], inliers[1]);
 }
 
+TEST(noise_sigma_is_estimated) {
+  const cv::Mat clean = make_texture(cv::Size(480, 270), 3);
+  CHECK_LT(estimate_noise_sigma(clean), 3.0);
+  for (double sigma : {10.0, 30.0}) {
+    cv::Mat noisy = clean.clone();
+    NoiseSettings n;
+    n.awgn_sigma = sigma;
+    add_noise(noisy, n, 9);
+    CHECK_NEAR(estimate_noise_sigma(noisy), sigma, 0.2 * sigma);
+  }
+}
+
 TEST(every_denoiser_keeps_size_and_type) {
   cv::Mat in(90, 160, CV_8U), out;
   cv::RNG(5).fill(in, cv::RNG::UNIFORM, 0, 256);
