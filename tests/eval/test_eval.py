@@ -102,6 +102,18 @@ class Measures(unittest.TestCase):
         self.assertGreater(sfeval.stability(pan)[0], 0.9)
         self.assertLess(sfeval.stability(shaky_pan)[0], sfeval.stability(pan)[0])
 
+    def test_own_jitter_without_truth(self):
+        t = np.arange(90, dtype=float)
+        still = np.zeros((90, 3))
+        self.assertEqual(sfeval.own_jitter(still, 30)[0], 0.0)
+        # A steady pan is intended motion: only the cut window at the ends
+        # of the clip shows up.
+        pan = np.stack([t, np.zeros(90), np.zeros(90)], 1)
+        self.assertLess(sfeval.own_jitter(pan, 30)[0], 3.0)
+        shaky = still.copy()
+        shaky[:, 0] = 2 * np.sin(2 * np.pi * 8 * t / 30)
+        self.assertAlmostEqual(sfeval.own_jitter(shaky, 30)[0], 2 / math.sqrt(2), delta=0.2)
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
