@@ -149,6 +149,17 @@ GST_ELEMENT_REGISTER_DEFINE (stableflow, "stableflow", GST_RANK_NONE,
 
 /* ---- enum types ---- */
 
+/* Registers an enum type the first time it is asked for. */
+static GType
+register_enum_once (GType * type, const gchar * name, const GEnumValue * values)
+{
+  if (g_once_init_enter (type)) {
+    GType t = g_enum_register_static (name, values);
+    g_once_init_leave (type, t);
+  }
+  return *type;
+}
+
 #define GST_TYPE_STABLEFLOW_BORDER (gst_stableflow_border_get_type ())
 static GType
 gst_stableflow_border_get_type (void)
@@ -163,11 +174,7 @@ gst_stableflow_border_get_type (void)
         "crop"},
     {0, NULL, NULL},
   };
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("GstStableflowBorder", values);
-    g_once_init_leave (&type, t);
-  }
-  return type;
+  return register_enum_once (&type, "GstStableflowBorder", values);
 }
 
 #define GST_TYPE_STABLEFLOW_MOTION_MODEL (gst_stableflow_motion_model_get_type ())
@@ -182,11 +189,7 @@ gst_stableflow_motion_model_get_type (void)
         "similarity"},
     {0, NULL, NULL},
   };
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("GstStableflowMotionModel", values);
-    g_once_init_leave (&type, t);
-  }
-  return type;
+  return register_enum_once (&type, "GstStableflowMotionModel", values);
 }
 
 #define GST_TYPE_STABLEFLOW_DAMPING (gst_stableflow_damping_get_type ())
@@ -203,11 +206,7 @@ gst_stableflow_damping_get_type (void)
         "rest"},
     {0, NULL, NULL},
   };
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("GstStableflowDamping", values);
-    g_once_init_leave (&type, t);
-  }
-  return type;
+  return register_enum_once (&type, "GstStableflowDamping", values);
 }
 
 #define GST_TYPE_STABLEFLOW_DENOISE (gst_stableflow_denoise_get_type ())
@@ -227,11 +226,7 @@ gst_stableflow_denoise_get_type (void)
         "Non-local means (strong AWGN; slow)", "nlmeans"},
     {0, NULL, NULL},
   };
-  if (g_once_init_enter (&type)) {
-    GType t = g_enum_register_static ("GstStableflowDenoise", values);
-    g_once_init_leave (&type, t);
-  }
-  return type;
+  return register_enum_once (&type, "GstStableflowDenoise", values);
 }
 
 /* ---- settings ---- */
