@@ -106,10 +106,9 @@ class Measures(unittest.TestCase):
         t = np.arange(90, dtype=float)
         still = np.zeros((90, 3))
         self.assertEqual(sfeval.own_jitter(still, 30)[0], 0.0)
-        # A steady pan is intended motion: only the cut window at the ends
-        # of the clip shows up.
+        # A steady pan is intended motion, not jitter.
         pan = np.stack([t, np.zeros(90), np.zeros(90)], 1)
-        self.assertLess(sfeval.own_jitter(pan, 30)[0], 3.0)
+        self.assertLess(sfeval.own_jitter(pan, 30)[0], 1e-9)
         shaky = still.copy()
         shaky[:, 0] = 2 * np.sin(2 * np.pi * 8 * t / 30)
         self.assertAlmostEqual(sfeval.own_jitter(shaky, 30)[0], 2 / math.sqrt(2), delta=0.2)
