@@ -631,6 +631,36 @@ GST_START_TEST (test_per_frame_figures)
 
 GST_END_TEST;
 
+GST_START_TEST (test_short_buffer_passes_unchanged)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info, "window=3");
+  for (guint i = 0; i < 3; ++i)
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  /* Half a frame: it cannot be mapped as video, so it goes on as it came. */
+  GstBuffer *half = gst_buffer_new_allocate (NULL, 160 * 60, NULL);
+  gst_buffer_memset (half, 0, 42, 160 * 60);
+  GST_BUFFER_PTS (half) = 3 * FRAME_DURATION;
+  fail_unless_equals_int (gst_harness_push (h, half), GST_FLOW_OK);
+  gst_harness_push (h, make_frame (&info, shaken_view (&info, 4), 4));
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 5);
+  for (guint i = 0; i < 5; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    if (i == 3) {
+      fail_unless_equals_uint64 (gst_buffer_get_size (buf), 160 * 60);
+      guint8 byte = 0;
+      gst_buffer_extract (buf, 100, &byte, 1);
+      fail_unless_equals_int (byte, 42);
+    }
+    gst_buffer_unref (buf);
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -653,6 +683,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_property_changes_while_streaming);
   tcase_add_test (tc, test_window_is_fixed_while_playing);
   tcase_add_test (tc, test_per_frame_figures);
+  tcase_add_test (tc, test_short_buffer_passes_unchanged);
   return s;
 }
 
