@@ -88,7 +88,14 @@ static const stableflow::StabilizerSettings kDefaults;
 struct GstStableflowState
 {
   std::unique_ptr < stableflow::Stabilizer > stabilizer;
-  std::deque < GstBuffer * >held;       /* input frames not yet output */
+  /* Input frames not yet output, with whether they mapped as video frames
+   * (one that did not goes on unchanged). */
+  struct Held
+  {
+    GstBuffer *buffer;
+    bool mappable;
+  };
+  std::deque < Held > held;
   std::optional < stableflow::FrameResult > current;  /* being rendered */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
   /* Frames of delay of the configured stabilizer, -1 before caps: read by
@@ -100,8 +107,8 @@ struct GstStableflowState
 
   void drop_held ()
   {
-    for (GstBuffer * b:held)
-      gst_buffer_unref (b);
+    for (Held & h:held)
+      gst_buffer_unref (h.buffer);
     held.clear ();
   }
 };
@@ -285,16 +292,22 @@ gst_stableflow_snapshot (GstStableflow * self)
 
 /* ---- latency ---- */
 
-static GstClockTime
-gst_stableflow_frame_duration (GstStableflow * self)
+/* The caps' frame duration, or none for a variable or unknown rate. */
+static std::optional < GstClockTime >
+caps_frame_duration (const GstVideoInfo * info)
 {
-  const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
   if (GST_VIDEO_INFO_FPS_N (info) > 0 && GST_VIDEO_INFO_FPS_D (info) > 0)
     return gst_util_uint64_scale_int (GST_SECOND, GST_VIDEO_INFO_FPS_D (info),
         GST_VIDEO_INFO_FPS_N (info));
-  /* Variable or unknown rate: assume the same 30 fps the physics falls back
-   * to (see docs/usage.md). */
-  return GST_SECOND / 30;
+  return std::nullopt;
+}
+
+/* Variable or unknown rate: assume the same 30 fps the physics falls back
+ * to (see docs/usage.md). */
+static GstClockTime
+latency_frame_duration (const GstVideoInfo * info)
+{
+  return caps_frame_duration (info).value_or (GST_SECOND / 30);
 }
 
 static GstClockTime
@@ -306,7 +319,7 @@ gst_stableflow_latency (GstStableflow * self)
     delay = (odd_window (self->window) - 1) / 2;
     GST_OBJECT_UNLOCK (self);
   }
-  return delay * gst_stableflow_frame_duration (self);
+  return delay * latency_frame_duration (&GST_VIDEO_FILTER (self)->in_info);
 }
 
 static gboolean
@@ -359,17 +372,13 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
       (GST_VIDEO_INFO_WIDTH (in_info), GST_VIDEO_INFO_HEIGHT (in_info),
       gst_stableflow_snapshot (self));
   st->seen_first_buffer = false;
-  if (GST_VIDEO_INFO_FPS_N (in_info) > 0 && GST_VIDEO_INFO_FPS_D (in_info) > 0)
-    st->stabilizer->set_nominal_frame_duration (
-        (double) GST_VIDEO_INFO_FPS_D (in_info) / GST_VIDEO_INFO_FPS_N (in_info));
+  if (const auto duration = caps_frame_duration (in_info))
+    st->stabilizer->set_nominal_frame_duration ((double) *duration / GST_SECOND);
 
   /* filter->in_info is set after this returns: compute from in_info. */
-  GstClockTime frame = GST_SECOND / 30;
-  if (GST_VIDEO_INFO_FPS_N (in_info) > 0 && GST_VIDEO_INFO_FPS_D (in_info) > 0)
-    frame = gst_util_uint64_scale_int (GST_SECOND,
-        GST_VIDEO_INFO_FPS_D (in_info), GST_VIDEO_INFO_FPS_N (in_info));
   st->delay_frames.store (st->stabilizer->delay_frames ());
-  const GstClockTime latency = st->stabilizer->delay_frames () * frame;
+  const GstClockTime latency =
+      st->stabilizer->delay_frames () * latency_frame_duration (in_info);
   if (GST_CLOCK_TIME_IS_VALID (st->reported_latency) &&
       latency != st->reported_latency) {
     gst_element_post_message (GST_ELEMENT (self),
@@ -432,7 +441,7 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
   if (mapped)
     gst_video_frame_unmap (&frame);
 
-  st->held.push_back (buffer);
+  st->held.push_back ({buffer, mapped});
   return GST_FLOW_OK;
 }
 
@@ -477,18 +486,15 @@ gst_stableflow_render (GstStableflow * self,
   GstBaseTransformClass *klass = GST_BASE_TRANSFORM_GET_CLASS (trans);
   GstStableflowState *st = self->state;
 
-  GstBuffer *input = st->held.front ();
+  const GstStableflowState::Held oldest = st->held.front ();
   st->held.pop_front ();
+  GstBuffer *input = oldest.buffer;
 
   /* A buffer that does not hold a whole frame goes on as it came. */
-  GstVideoFrame probe;
-  GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
-  if (!gst_video_frame_map (&probe, info, input, GST_MAP_READ)) {
-    GST_WARNING_OBJECT (self, "frame cannot be mapped; passed unchanged");
+  if (!oldest.mappable) {
     *outbuf = input;
     return GST_FLOW_OK;
   }
-  gst_video_frame_unmap (&probe);
 
   /* The base class allocates from the negotiated pool and copies PTS, DTS,
    * duration, offsets, flags and metas from the input; GstVideoFilter's

@@ -56,7 +56,6 @@ void Stabilizer::reset() {
   measured_path_ = Similarity();
   next_index_ = 0;
   frames_.clear();
-  physics_window_.clear();
   popped_in_history_ = 0;
   radius_ = settings_.radius();
   weights_ = gaussian_weights(radius_, settings_.sigma);
@@ -91,7 +90,6 @@ void Stabilizer::push(const AnalysisInput& input,
   r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
   r.smooth_seconds = seconds_since(physics_start);
   frames_.push_back(r);
-  physics_window_.push_back(r.physics_path);
 }
 
 std::optional<FrameResult> Stabilizer::pop(bool draining) {
@@ -102,7 +100,9 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
-  r.smoothed_path = gaussian_smooth_at(physics_window_, position, weights_);
+  r.smoothed_path = gaussian_smooth_at(
+      frames_.size(), position, weights_,
+      [this](size_t i) { return frames_[i].physics_path; });
   const CorrectionLimits limits =
       correction_limits(width_, height_, settings_.max_shift,
                         settings_.max_angle, settings_.model);
@@ -118,7 +118,6 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 void Stabilizer::trim_history() {
   while (popped_in_history_ > static_cast<size_t>(radius_)) {
     frames_.pop_front();
-    physics_window_.pop_front();
     --popped_in_history_;
   }
 }

@@ -89,7 +89,6 @@ class Stabilizer {
   // Frames still in the window: up to radius_ already popped (the past half
   // of the next frame's window), then the ones not yet popped.
   std::deque<FrameResult> frames_;
-  std::deque<Similarity> physics_window_;  // frames_' first-pass paths
   size_t popped_in_history_ = 0;
   cv::Mat resize_scratch_, gray_, denoised_;
 };

@@ -135,6 +135,17 @@ harness_for (const GstVideoInfo * info, const gchar * settings = "")
   return h;
 }
 
+/* Pushes frames 0 .. count - 1 (timestamps), showing the shaken views
+ * first_view .. first_view + count - 1. */
+static void
+push_shaken (GstHarness * h, const GstVideoInfo * info, guint count,
+    guint first_view = 0)
+{
+  for (guint i = 0; i < count; ++i)
+    fail_unless_equals_int (gst_harness_push (h, make_frame (info,
+                shaken_view (info, first_view + i), i)), GST_FLOW_OK);
+}
+
 /* ---- measuring output ---- */
 
 static cv::Mat
@@ -265,9 +276,7 @@ GST_START_TEST (test_nothing_out_until_window_fills)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
   GstHarness *h = harness_for (&info, "window=15");
-  for (guint i = 0; i < 7; ++i)
-    fail_unless_equals_int (gst_harness_push (h, make_frame (&info,
-                shaken_view (&info, i), i)), GST_FLOW_OK);
+  push_shaken (h, &info, 7);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
   gst_harness_push (h, make_frame (&info, shaken_view (&info, 7), 7));
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
@@ -341,8 +350,7 @@ GST_START_TEST (test_eos_drains_a_stream_shorter_than_the_window)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
   GstHarness *h = harness_for (&info);
-  for (guint i = 0; i < 5; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  push_shaken (h, &info, 5);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
   gst_harness_push_event (h, gst_event_new_eos ());
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 5);
@@ -369,8 +377,7 @@ GST_START_TEST (test_flush_drops_held_frames_and_resets)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
   GstHarness *h = harness_for (&info);
-  for (guint i = 0; i < 10; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  push_shaken (h, &info, 10);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 3);
   for (guint i = 0; i < 3; ++i)
     gst_buffer_unref (gst_harness_pull (h));
@@ -382,8 +389,7 @@ GST_START_TEST (test_flush_drops_held_frames_and_resets)
   fail_unless (gst_harness_push_event (h, gst_event_new_segment (&segment)));
 
   /* A fresh start: the window fills again from nothing. */
-  for (guint i = 0; i < 7; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, 100 + i), i));
+  push_shaken (h, &info, 7, 100);
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 0);
   gst_harness_push_event (h, gst_event_new_eos ());
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 7);
@@ -535,8 +541,7 @@ GST_START_TEST (test_property_changes_while_streaming)
     gst_harness_stress_property_start_full (h, "sigma", &sigma, 100),
     gst_harness_stress_property_start_full (h, "max-shift", &k, 100),
   };
-  for (guint i = 0; i < 60; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  push_shaken (h, &info, 60);
   for (GstHarnessThread * t:threads)
     gst_harness_stress_thread_stop (t);
   gst_harness_push_event (h, gst_event_new_eos ());
@@ -576,8 +581,7 @@ GST_START_TEST (test_per_frame_figures)
   GstBus *bus = gst_bus_new ();
   gst_element_set_bus (h->element, bus);
   const guint n = 30;
-  for (guint i = 0; i < n; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  push_shaken (h, &info, n);
   gst_harness_push_event (h, gst_event_new_eos ());
 
   guint valid = 0;
@@ -635,8 +639,7 @@ GST_START_TEST (test_short_buffer_passes_unchanged)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
   GstHarness *h = harness_for (&info, "window=3");
-  for (guint i = 0; i < 3; ++i)
-    gst_harness_push (h, make_frame (&info, shaken_view (&info, i), i));
+  push_shaken (h, &info, 3);
   /* Half a frame: it cannot be mapped as video, so it goes on as it came. */
   GstBuffer *half = gst_buffer_new_allocate (NULL, 160 * 60, NULL);
   gst_buffer_memset (half, 0, 42, 160 * 60);
