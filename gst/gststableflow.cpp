@@ -64,15 +64,40 @@ enum
   PROP_DENOISE,
 };
 
+static GstStableflowDamping
+damping_from_anchor (stableflow::DamperAnchor anchor)
+{
+  switch (anchor) {
+    case stableflow::DamperAnchor::kPath:
+      return GST_STABLEFLOW_DAMPING_PATH;
+    case stableflow::DamperAnchor::kRest:
+      return GST_STABLEFLOW_DAMPING_REST;
+    default:
+      return GST_STABLEFLOW_DAMPING_INTENT;
+  }
+}
+
+static stableflow::DamperAnchor
+anchor_from_damping (GstStableflowDamping damping)
+{
+  switch (damping) {
+    case GST_STABLEFLOW_DAMPING_PATH:
+      return stableflow::DamperAnchor::kPath;
+    case GST_STABLEFLOW_DAMPING_REST:
+      return stableflow::DamperAnchor::kRest;
+    default:
+      return stableflow::DamperAnchor::kIntent;
+  }
+}
+
 /* The defaults are the core's, so that the element and the library agree. */
 static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_K kDefaults.spring.k
 #define DEFAULT_K_ROTATION kDefaults.spring.k_rotation
-#define DEFAULT_DAMPING (kDefaults.spring.anchor == stableflow::DamperAnchor::kPath ? \
-    GST_STABLEFLOW_DAMPING_PATH : GST_STABLEFLOW_DAMPING_REST)
+#define DEFAULT_DAMPING damping_from_anchor (kDefaults.spring.anchor)
 #define DEFAULT_WINDOW kDefaults.window
 #define DEFAULT_SIGMA kDefaults.sigma
-#define DEFAULT_BORDER GST_STABLEFLOW_BORDER_CROP
+#define DEFAULT_BORDER GST_STABLEFLOW_BORDER_ZOOM
 #define DEFAULT_MAX_SHIFT kDefaults.max_shift
 #define DEFAULT_MAX_ANGLE kDefaults.max_angle
 #define DEFAULT_ANALYSIS_WIDTH kDefaults.analysis_width
@@ -179,6 +204,10 @@ gst_stableflow_border_get_type (void)
     {GST_STABLEFLOW_BORDER_CROP,
           "Fixed zoom that hides every border max-shift and max-angle allow",
         "crop"},
+    {GST_STABLEFLOW_BORDER_ZOOM,
+          "Zoom that grows only as much as the correction needs, easing in "
+          "ahead of it and relaxing slowly (at most what crop uses)",
+        "zoom"},
     {0, NULL, NULL},
   };
   return register_enum_once (&type, "GstStableflowBorder", values);
@@ -211,6 +240,10 @@ gst_stableflow_damping_get_type (void)
     {GST_STABLEFLOW_DAMPING_REST,
           "Damper resists absolute motion (smoother, trails pans)",
         "rest"},
+    {GST_STABLEFLOW_DAMPING_INTENT,
+          "Damper resists motion relative to a guide that follows the path "
+          "at the spring's own rate (smooth like rest, follows pans)",
+        "intent"},
     {0, NULL, NULL},
   };
   return register_enum_once (&type, "GstStableflowDamping", values);
@@ -255,8 +288,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   GST_OBJECT_LOCK (self);
   s.spring.k = self->k;
   s.spring.k_rotation = self->k_rotation;
-  s.spring.anchor = self->damping == GST_STABLEFLOW_DAMPING_PATH ?
-      stableflow::DamperAnchor::kPath : stableflow::DamperAnchor::kRest;
+  s.spring.anchor = anchor_from_damping (self->damping);
   s.window = odd_window (self->window);
   s.sigma = self->sigma;
   switch (self->border) {
@@ -266,8 +298,11 @@ gst_stableflow_snapshot (GstStableflow * self)
     case GST_STABLEFLOW_BORDER_REPLICATE:
       s.border = stableflow::BorderMode::kReplicate;
       break;
-    default:
+    case GST_STABLEFLOW_BORDER_CROP:
       s.border = stableflow::BorderMode::kCrop;
+      break;
+    default:
+      s.border = stableflow::BorderMode::kZoom;
       break;
   }
   s.max_shift = self->max_shift;

@@ -16,6 +16,7 @@ typedef enum {
   GST_STABLEFLOW_BORDER_BLACK,
   GST_STABLEFLOW_BORDER_REPLICATE,
   GST_STABLEFLOW_BORDER_CROP,
+  GST_STABLEFLOW_BORDER_ZOOM,
 } GstStableflowBorder;
 
 typedef enum {
@@ -27,6 +28,7 @@ typedef enum {
 typedef enum {
   GST_STABLEFLOW_DAMPING_PATH,
   GST_STABLEFLOW_DAMPING_REST,
+  GST_STABLEFLOW_DAMPING_INTENT,
 } GstStableflowDamping;
 
 typedef enum {

@@ -4,8 +4,8 @@
 //   stableflow-synthetic-eval [--option value ...]
 // Clip: --width --height --fps --seconds --seed --shake (peak px)
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
-// Stabilizer: --k --k-rotation --damping path|rest --window --sigma
-//       --max-shift --max-angle --border black|replicate|crop
+// Stabilizer: --k --k-rotation --damping intent|path|rest --window --sigma
+//       --max-shift --max-angle --analysis-width --max-features --border zoom|crop|black|replicate
 //       --model translation|rigid|similarity
 #include <cstdio>
 #include <cstdlib>
@@ -60,17 +60,22 @@ int main(int argc, char** argv) {
   StabilizerSettings s;
   s.spring.k = o.num("k", s.spring.k);
   s.spring.k_rotation = o.num("k-rotation", s.spring.k_rotation);
-  const std::string damping = o.str("damping", "path");
-  s.spring.anchor =
-      damping == "rest" ? DamperAnchor::kRest : DamperAnchor::kPath;
+  const std::string damping = o.str("damping", "intent");
+  s.spring.anchor = damping == "rest"   ? DamperAnchor::kRest
+                     : damping == "path" ? DamperAnchor::kPath
+                                         : DamperAnchor::kIntent;
   s.window = static_cast<int>(o.num("window", s.window));
   s.sigma = o.num("sigma", s.sigma);
   s.max_shift = o.num("max-shift", s.max_shift);
   s.max_angle = o.num("max-angle", s.max_angle);
-  const std::string border = o.str("border", "crop");
+  s.analysis_width =
+      static_cast<int>(o.num("analysis-width", s.analysis_width));
+  s.max_features = static_cast<int>(o.num("max-features", s.max_features));
+  const std::string border = o.str("border", "zoom");
   s.border = border == "black"       ? BorderMode::kBlack
              : border == "replicate" ? BorderMode::kReplicate
-                                     : BorderMode::kCrop;
+             : border == "crop"      ? BorderMode::kCrop
+                                     : BorderMode::kZoom;
   const std::string model = o.str("model", "rigid");
   s.model = model == "translation"  ? MotionModel::kTranslation
             : model == "similarity" ? MotionModel::kSimilarity
@@ -89,7 +94,8 @@ int main(int argc, char** argv) {
               r.jitter_out_deg);
   std::printf("reduction_px_percent %.1f\nreduction_deg_percent %.1f\n",
               100 * r.reduction_px(), 100 * r.reduction_deg());
-  std::printf("drift_max_px %.2f\ndrift_max_deg %.3f\nzoom %.4f\n",
-              r.drift_max_px, r.drift_max_deg, r.zoom);
+  std::printf("drift_max_px %.2f\ndrift_max_deg %.3f\nzoom_max %.4f\n"
+              "cropping %.4f\n",
+              r.drift_max_px, r.drift_max_deg, r.zoom, r.cropping);
   return 0;
 }

@@ -67,3 +67,66 @@ double crop_zoom(const CorrectionLimits& l, int width, int height) {
 }
 
 }  // namespace stableflow
+
+namespace stableflow {
+
+double needed_zoom(const Similarity& c, int width, int height,
+                   double ceiling) {
+  // With q - m = z (L (p - m) + d), L = s R, an output point q comes from
+  // p - m = L^-1 (q - m) / z - L^-1 d.  Each output corner must come from
+  // inside the frame, |p - m| <= (hw, hh) per axis; each bound is linear in
+  // 1 / z, so each gives a lower bound on z.
+  const double hw = 0.5 * width, hh = 0.5 * height;
+  const double inv_s = std::exp(-c.log_scale);
+  const double ca = std::cos(c.angle) * inv_s, sa = std::sin(c.angle) * inv_s;
+  // L^-1 = (1/s) R(-angle).
+  auto unrotate = [&](double x, double y, double& ox, double& oy) {
+    ox = ca * x + sa * y;
+    oy = -sa * x + ca * y;
+  };
+  double bx, by;
+  unrotate(c.dx, c.dy, bx, by);
+  bx = -bx;
+  by = -by;
+  double zoom = 1.0;
+  auto require = [&](double a, double b, double half) {
+    if (a == 0.0) {
+      if (std::fabs(b) > half) zoom = ceiling;
+      return;
+    }
+    const double room = a > 0.0 ? half - b : half + b;
+    zoom = room > 0.0 ? std::max(zoom, std::fabs(a) / room) : ceiling;
+  };
+  for (double sx : {-1.0, 1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      double ax, ay;
+      unrotate(sx * hw, sy * hh, ax, ay);
+      require(ax, bx, hw);
+      require(ay, by, hh);
+    }
+  }
+  if (!std::isfinite(zoom)) return ceiling;
+  return std::min(zoom, std::max(ceiling, 1.0));
+}
+
+double AdaptiveZoom::next(const double* needs, size_t count) {
+  if (count == 0) return zoom_;
+  double rise = needs[0];
+  double farthest_need = needs[0];
+  for (size_t j = 0; j < count; ++j) {
+    farthest_need = std::max(farthest_need, needs[j]);
+    // A straight line from here that reaches needs[j] j frames from now.
+    if (needs[j] > zoom_)
+      rise = std::max(rise, zoom_ + (needs[j] - zoom_) / (j + 1.0));
+  }
+  if (farthest_need > zoom_) {
+    zoom_ = std::max(rise, needs[0]);
+  } else {
+    const double alpha = 1.0 - std::exp(-1.0 / std::max(release_frames_, 1.0));
+    zoom_ -= (zoom_ - farthest_need) * alpha;
+  }
+  zoom_ = std::max(zoom_, 1.0);
+  return zoom_;
+}
+
+}  // namespace stableflow

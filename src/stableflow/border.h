@@ -1,6 +1,8 @@
 // Bounds on the correction, and the zoom that hides the borders it opens.
 #pragma once
 
+#include <cstddef>
+
 #include "types.h"
 
 namespace stableflow {
@@ -27,5 +29,29 @@ Similarity bound_correction(const Similarity& c, const CorrectionLimits& l);
 // The smallest zoom about the centre for which any correction within the
 // limits leaves no uncovered pixel in a width x height frame.
 double crop_zoom(const CorrectionLimits& l, int width, int height);
+
+// The smallest zoom (at least 1) about the centre for which this one
+// correction leaves no uncovered pixel; `ceiling` when none within it does.
+double needed_zoom(const Similarity& correction, int width, int height,
+                   double ceiling);
+
+// The zoom of BorderMode::kZoom, frame after frame.  It is told what each of
+// the next frames needs (needs[0] this frame, needs[j] the frame j ahead, as
+// far as the stabilizer can see) and rises in a straight line to meet the
+// largest of them just in time, so that it never jumps; when nothing ahead
+// needs more, it relaxes towards what is needed with a time constant of
+// `release_frames`, so that it does not breathe with every shake.
+class AdaptiveZoom {
+ public:
+  explicit AdaptiveZoom(double release_frames = 30.0)
+      : release_frames_(release_frames) {}
+  double next(const double* needs, size_t count);
+  void reset() { zoom_ = 1.0; }
+  double zoom() const { return zoom_; }
+
+ private:
+  double release_frames_;
+  double zoom_ = 1.0;
+};
 
 }  // namespace stableflow

@@ -13,7 +13,10 @@ constexpr double kMaxPhaseStep = 0.1;
 constexpr int kMaxSubsteps = 4000;
 
 struct State {
-  double x, v;
+  double x, v, g;  // position, velocity, guide (kIntent)
+
+  State operator+(const State& o) const { return {x + o.x, v + o.v, g + o.g}; }
+  State operator*(double f) const { return {x * f, v * f, g * f}; }
 };
 
 }  // namespace
@@ -29,33 +32,34 @@ double SpringDamperAxis::advance(double path_before, double path, double dt,
   if (!(dt > 0.0) || !std::isfinite(path) || !std::isfinite(path_before)) {
     return x_;
   }
-  const double c = 2.0 * std::sqrt(k);
+  const double w = std::sqrt(k);
+  const double c = 2.0 * w;
   const double path_velocity = (path - path_before) / dt;
-  const double damper_reference =
-      anchor == DamperAnchor::kPath ? path_velocity : 0.0;
   const int n = substeps(dt, k);
   const double h = dt / n;
 
   // p(t) is linear across the frame interval; tau is time since its start.
   auto derivative = [&](double tau, const State& s) {
     const double p = path_before + path_velocity * tau;
-    return State{s.v, k * (p - s.x) + c * (damper_reference - s.v)};
+    const double guide_velocity = w * (p - s.g);
+    double reference = 0.0;  // kRest
+    if (anchor == DamperAnchor::kPath) reference = path_velocity;
+    if (anchor == DamperAnchor::kIntent) reference = guide_velocity;
+    return State{s.v, k * (p - s.x) + c * (reference - s.v), guide_velocity};
   };
 
-  State s{x_, v_};
+  State s{x_, v_, guide_};
   for (int i = 0; i < n; ++i) {
     const double t = i * h;
     const State k1 = derivative(t, s);
-    const State k2 =
-        derivative(t + h / 2, {s.x + h / 2 * k1.x, s.v + h / 2 * k1.v});
-    const State k3 =
-        derivative(t + h / 2, {s.x + h / 2 * k2.x, s.v + h / 2 * k2.v});
-    const State k4 = derivative(t + h, {s.x + h * k3.x, s.v + h * k3.v});
-    s.x += h / 6 * (k1.x + 2 * k2.x + 2 * k3.x + k4.x);
-    s.v += h / 6 * (k1.v + 2 * k2.v + 2 * k3.v + k4.v);
+    const State k2 = derivative(t + h / 2, s + k1 * (h / 2));
+    const State k3 = derivative(t + h / 2, s + k2 * (h / 2));
+    const State k4 = derivative(t + h, s + k3 * h);
+    s = s + (k1 + k2 * 2 + k3 * 2 + k4) * (h / 6);
   }
   x_ = s.x;
   v_ = s.v;
+  guide_ = s.g;
   return x_;
 }
 
@@ -66,6 +70,12 @@ void SpringDamperPath::reset(const Similarity& start) {
   scale_.reset(start.log_scale);
   last_path_ = start;
   started_ = true;
+}
+
+void SpringDamperPath::start(const Similarity& position,
+                             const Similarity& path) {
+  reset(position);
+  last_path_ = path;
 }
 
 Similarity SpringDamperPath::advance(const Similarity& path, double dt,

@@ -10,6 +10,8 @@ namespace stableflow {
 enum class DamperAnchor {
   kPath,  // relative velocity to the path: follows pans with no lag
   kRest,  // absolute velocity: smoother, but trails any steady motion
+  kIntent,  // velocity of a guide that follows the path at the spring's own
+            // rate: rejects shake like kRest, and still follows pans
 };
 
 // One axis.  State: position x and velocity v of the virtual camera; input:
@@ -17,6 +19,7 @@ enum class DamperAnchor {
 // c = 2 sqrt(k) (damping ratio 1):
 //   anchor kPath: x'' = k (p - x) + c (p' - x')
 //   anchor kRest: x'' = k (p - x) - c x'
+//   anchor kIntent: x'' = k (p - x) + c (g' - x'), g' = sqrt(k) (p - g)
 // Time is in seconds, so k is in 1/s^2 and the undamped natural frequency is
 // sqrt(k) rad/s whatever the frame rate.
 class SpringDamperAxis {
@@ -24,6 +27,7 @@ class SpringDamperAxis {
   void reset(double position) {
     x_ = position;
     v_ = 0.0;
+    guide_ = position;
   }
   // Advances by dt seconds while the path moves linearly from its previous
   // value to `path`.  Returns the new position.
@@ -40,18 +44,21 @@ class SpringDamperAxis {
  private:
   double x_ = 0.0;
   double v_ = 0.0;
+  double guide_ = 0.0;  // g, the kIntent anchor's first-order follower
 };
 
 struct SpringSettings {
-  double k = 1.9;           // translation and scale, 1/s^2
+  double k = 3.0;           // translation and scale, 1/s^2
   double k_rotation = 1.9;  // rotation, 1/s^2
-  DamperAnchor anchor = DamperAnchor::kPath;
+  DamperAnchor anchor = DamperAnchor::kIntent;
 };
 
 // The four axes of a Similarity path together.
 class SpringDamperPath {
  public:
   void reset(const Similarity& start);
+  // Starts at rest at `position` while the path is at `path`.
+  void start(const Similarity& position, const Similarity& path);
   Similarity advance(const Similarity& path, double dt,
                      const SpringSettings& settings);
   bool started() const { return started_; }

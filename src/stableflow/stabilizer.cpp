@@ -53,10 +53,12 @@ void Stabilizer::reset() {
   estimator_->reset();
   clock_.reset();
   physics_ = SpringDamperPath();
+  startup_steps_.clear();
   measured_path_ = Similarity();
   next_index_ = 0;
   frames_.clear();
   popped_in_history_ = 0;
+  adaptive_zoom_.reset();
   radius_ = settings_.radius();
   weights_ = gaussian_weights(radius_, settings_.sigma);
 }
@@ -87,9 +89,30 @@ void Stabilizer::push(const AnalysisInput& input,
   r.measured_path = measured_path_;
   const auto physics_start = std::chrono::steady_clock::now();
   const double dt = clock_.step(timestamp);
-  r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
-  r.smooth_seconds = seconds_since(physics_start);
-  frames_.push_back(r);
+  if (physics_.started()) {
+    r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
+    frames_.push_back(r);
+  } else {
+    startup_steps_.push_back(dt);
+    frames_.push_back(r);
+    if (frames_.size() > static_cast<size_t>(radius_)) start_physics();
+  }
+  frames_.back().smooth_seconds = seconds_since(physics_start);
+}
+
+void Stabilizer::start_physics() {
+  // The virtual camera starts at the Gaussian mean of the first frames'
+  // measured paths rather than on the first frame, whose shake would
+  // otherwise be held and let go only slowly.
+  const Similarity start = gaussian_smooth_at(
+      frames_.size(), 0, weights_,
+      [this](size_t i) { return frames_[i].measured_path; });
+  physics_.start(start, frames_[0].measured_path);
+  frames_[0].physics_path = start;
+  for (size_t i = 1; i < frames_.size(); ++i)
+    frames_[i].physics_path = physics_.advance(
+        frames_[i].measured_path, startup_steps_[i], settings_.spring);
+  startup_steps_.clear();
 }
 
 std::optional<FrameResult> Stabilizer::pop(bool draining) {
@@ -97,22 +120,46 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   if (position >= frames_.size()) return std::nullopt;
   const size_t ahead = frames_.size() - 1 - position;
   if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
+  if (!physics_.started()) start_physics();
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = gaussian_smooth_at(
       frames_.size(), position, weights_,
       [this](size_t i) { return frames_[i].physics_path; });
-  const CorrectionLimits limits =
-      correction_limits(width_, height_, settings_.max_shift,
-                        settings_.max_angle, settings_.model);
-  r.correction = bound_correction(r.smoothed_path - r.measured_path, limits);
-  r.zoom = zoom();
+  r.correction = bound_correction(r.smoothed_path - r.measured_path, limits());
+  r.zoom = zoom_for(position, r.correction);
   r.smooth_seconds += seconds_since(start);
   ++popped_in_history_;
   FrameResult out = r;
   trim_history();
   return out;
+}
+
+CorrectionLimits Stabilizer::limits() const {
+  return correction_limits(width_, height_, settings_.max_shift,
+                           settings_.max_angle, settings_.model);
+}
+
+Similarity Stabilizer::correction_at(size_t i) const {
+  const Similarity smoothed = gaussian_smooth_at(
+      frames_.size(), i, weights_,
+      [this](size_t j) { return frames_[j].physics_path; });
+  return bound_correction(smoothed - frames_[i].measured_path, limits());
+}
+
+double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
+  if (settings_.border == BorderMode::kCrop) return zoom();
+  if (settings_.border != BorderMode::kZoom) return 1.0;
+  // What this frame and each frame already pushed after it need, so that
+  // the zoom can start rising before a large correction arrives.
+  const double ceiling = crop_zoom(limits(), width_, height_);
+  zoom_needs_.clear();
+  zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
+  for (size_t i = position + 1; i < frames_.size(); ++i)
+    zoom_needs_.push_back(
+        needed_zoom(correction_at(i), width_, height_, ceiling));
+  return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
 }
 
 void Stabilizer::trim_history() {
@@ -123,10 +170,14 @@ void Stabilizer::trim_history() {
 }
 
 double Stabilizer::zoom() const {
-  if (settings_.border != BorderMode::kCrop) return 1.0;
-  return crop_zoom(correction_limits(width_, height_, settings_.max_shift,
-                                     settings_.max_angle, settings_.model),
-                   width_, height_);
+  switch (settings_.border) {
+    case BorderMode::kCrop:
+      return crop_zoom(limits(), width_, height_);
+    case BorderMode::kZoom:
+      return adaptive_zoom_.zoom();
+    default:
+      return 1.0;
+  }
 }
 
 }  // namespace stableflow

@@ -22,9 +22,9 @@ struct StabilizerSettings {
   SpringSettings spring;
   int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
   double sigma = 6.0;        // its standard deviation, frames
-  BorderMode border = BorderMode::kCrop;
+  BorderMode border = BorderMode::kZoom;
   double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
-  double max_angle = 1.0;    // degrees
+  double max_angle = 2.0;    // degrees
   int analysis_width = 480;  // pixels; 0 = full width
   int max_features = 200;
   MotionModel model = MotionModel::kRigid;
@@ -75,6 +75,12 @@ class Stabilizer {
 
  private:
   void trim_history();
+  void start_physics();
+  // The bounded correction of frames_[i] from the frames there are: final
+  // for a frame whose window is full, provisional for the frames ahead.
+  Similarity correction_at(size_t i) const;
+  double zoom_for(size_t position, const Similarity& correction);
+  CorrectionLimits limits() const;
 
   int width_, height_;
   StabilizerSettings settings_;
@@ -84,12 +90,15 @@ class Stabilizer {
   LkEstimatorSettings estimator_settings_;
   FrameClock clock_;
   SpringDamperPath physics_;
+  std::vector<double> startup_steps_;  // time steps of frames not yet started
   Similarity measured_path_;
   std::uint64_t next_index_ = 0;
   // Frames still in the window: up to radius_ already popped (the past half
   // of the next frame's window), then the ones not yet popped.
   std::deque<FrameResult> frames_;
   size_t popped_in_history_ = 0;
+  AdaptiveZoom adaptive_zoom_;
+  std::vector<double> zoom_needs_;
   cv::Mat resize_scratch_, gray_, denoised_;
 };
 

@@ -155,7 +155,13 @@ SyntheticScore run_synthetic(const SyntheticClip& clip,
   score.jitter_out_deg = oa.jitter_rms;
   score.drift_max_px = std::max(ox.drift_max, oy.drift_max);
   score.drift_max_deg = oa.drift_max;
-  score.zoom = stabilizer.zoom();
+  double inverse_sum = 0.0;
+  score.zoom = 1.0;
+  for (const FrameResult& r : results) {
+    score.zoom = std::max(score.zoom, r.zoom);
+    inverse_sum += 1.0 / r.zoom;
+  }
+  score.cropping = inverse_sum / frames;
   return score;
 }
 

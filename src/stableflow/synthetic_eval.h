@@ -56,7 +56,8 @@ struct SyntheticScore {
   double jitter_out_deg = 0.0;
   double drift_max_px = 0.0;  // largest slow deviation from the intent
   double drift_max_deg = 0.0;
-  double zoom = 1.0;
+  double zoom = 1.0;      // largest zoom the border policy used
+  double cropping = 1.0;  // mean over frames of 1 / zoom
   double reduction_px() const { return 1.0 - jitter_out_px / jitter_in_px; }
   double reduction_deg() const {
     return 1.0 - jitter_out_deg / jitter_in_deg;

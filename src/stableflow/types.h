@@ -37,6 +37,7 @@ enum class BorderMode {
   kBlack,      // uncovered pixels are black
   kReplicate,  // uncovered pixels repeat the nearest edge pixel
   kCrop,       // a fixed zoom large enough that no border can appear
+  kZoom,       // a zoom that grows only as much as each correction needs
 };
 
 // What the motion estimator found between the previous frame and this one.

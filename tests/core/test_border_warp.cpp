@@ -75,6 +75,73 @@ TEST(crop_zoom_leaves_no_border_for_any_allowed_correction) {
   }
 }
 
+namespace {
+
+// The darkest pixel of a white frame warped by `c` at `zoom` with black
+// borders: above 127 when no border shows.
+double darkest_after_warp(const Similarity& c, double zoom, int w, int h) {
+  const cv::Mat white(h, w, CV_8U, cv::Scalar(255));
+  cv::Mat out(h, w, CV_8U);
+  warp_plane(white, out, plane_warp_matrix(c, zoom, {w, h}, {w, h}),
+             BorderMode::kBlack, cv::Scalar(0));
+  double minimum;
+  cv::minMaxLoc(out, &minimum);
+  return minimum;
+}
+
+}  // namespace
+
+TEST(needed_zoom_is_just_enough_for_each_correction) {
+  const int w = 320, h = 180;
+  const CorrectionLimits l =
+      correction_limits(w, h, 0.06, 2.0, MotionModel::kSimilarity);
+  const double ceiling = crop_zoom(l, w, h);
+  CHECK_NEAR(needed_zoom(Similarity(), w, h, ceiling), 1.0, 1e-12);
+  cv::RNG rng(5);
+  for (int i = 0; i < 200; ++i) {
+    const Similarity c{rng.uniform(-l.shift_x, l.shift_x),
+                       rng.uniform(-l.shift_y, l.shift_y),
+                       rng.uniform(-l.angle, l.angle),
+                       rng.uniform(-l.log_scale, l.log_scale)};
+    const double zoom = needed_zoom(c, w, h, ceiling);
+    CHECK(zoom >= 1.0 && zoom <= ceiling + 1e-9);
+    CHECK(darkest_after_warp(c, zoom, w, h) > 127);
+    // Minimal: a little less zoom shows a border (a correction that needs
+    // more than 1% zoom opens more than a pixel without it).
+    if (zoom > 1.01) CHECK(darkest_after_warp(c, zoom * 0.99, w, h) <= 127);
+  }
+}
+
+TEST(needed_zoom_stops_at_the_ceiling) {
+  Similarity far;
+  far.dx = 400;  // more than the frame's width: no zoom can hide it
+  CHECK_NEAR(needed_zoom(far, 320, 180, 1.3), 1.3, 1e-12);
+}
+
+TEST(adaptive_zoom_meets_every_need_without_a_jump) {
+  AdaptiveZoom zoom(30.0);
+  // A need of 1.12 appears 6 frames ahead, is met there, then goes away.
+  std::vector<double> needs_at(40, 1.0);
+  for (int i = 10; i < 14; ++i) needs_at[i] = 1.12;
+  const size_t ahead = 6;
+  double previous = 1.0, largest_step = 0.0;
+  for (size_t t = 0; t < needs_at.size(); ++t) {
+    std::vector<double> needs;
+    for (size_t j = 0; j <= ahead && t + j < needs_at.size(); ++j)
+      needs.push_back(needs_at[t + j]);
+    const double z = zoom.next(needs.data(), needs.size());
+    CHECK(z >= needs_at[t] - 1e-12);
+    largest_step = std::max(largest_step, std::fabs(z - previous));
+    if (t > 13) CHECK(z < previous || z == 1.0);  // relaxing...
+    if (t == 14) CHECK(z > 1.11);                 // ...slowly
+    previous = z;
+  }
+  // Rising 0.12 over the 7 frames it saw coming: 0.12 / 7 a frame.
+  CHECK_NEAR(largest_step, 0.12 / 7, 1e-9);
+  zoom.reset();
+  CHECK_NEAR(zoom.zoom(), 1.0, 0);
+}
+
 TEST(identity_correction_is_a_bit_exact_copy) {
   cv::Mat src(37, 53, CV_8UC3);
   cv::RNG(1).fill(src, cv::RNG::UNIFORM, 0, 256);

@@ -136,4 +136,33 @@ TEST(bad_input_leaves_state_unchanged) {
   CHECK(std::isfinite(axis.velocity()));
 }
 
+TEST(intent_follows_a_steady_pan_without_lag) {
+  // 20 px/s from t = 1 s: once the transient has died, no steady lag (the
+  // rest anchor would trail by 2 v / sqrt(k), 29 px here).
+  auto path = [](double t) { return t > 1.0 ? 20.0 * (t - 1.0) : 0.0; };
+  const std::vector<double> x = run(1.9, 30, 30, path, DamperAnchor::kIntent);
+  CHECK_NEAR(x.back(), path(30.0), 1e-2);
+}
+
+TEST(intent_rejects_shake_like_rest_and_better_than_path) {
+  // Its transfer function is (3 w^2 s + w^3) / (s + w)^3, w = sqrt(k):
+  // falling as 1/f^2 like rest, where path falls only as 1/f.
+  const double k = 1.9, w0 = std::sqrt(k);
+  for (double hz : {1.0, 2.0, 5.0}) {
+    const double w = 2 * kPi * hz;
+    const double expected = std::hypot(w0 * w0 * w0, 3 * w0 * w0 * w) /
+                            std::pow(w0 * w0 + w * w, 1.5);
+    auto path = [w](double t) { return std::sin(w * t); };
+    const std::vector<double> x = run(k, 60, 30, path, DamperAnchor::kIntent);
+    const std::vector<double> p = run(k, 60, 30, path, DamperAnchor::kPath);
+    double amp = 0.0, amp_path = 0.0;
+    for (size_t i = x.size() - 300; i < x.size(); ++i) {
+      amp = std::max(amp, std::fabs(x[i]));
+      amp_path = std::max(amp_path, std::fabs(p[i]));
+    }
+    CHECK_NEAR(amp, expected, 0.03 * expected);
+    CHECK_LT(amp, amp_path / 3);
+  }
+}
+
 TEST_MAIN()

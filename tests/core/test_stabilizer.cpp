@@ -124,4 +124,40 @@ TEST(corrections_stay_finite_and_bounded_under_wild_motion) {
   }
 }
 
+TEST(the_virtual_camera_starts_at_the_mean_of_the_first_frames) {
+  // The first frame is shaken 10 px to the right of where the camera then
+  // stays: starting on it would hold that offset and let it go only slowly.
+  std::vector<Similarity> motions(60);
+  motions[1] = Similarity{-10, 0, 0, 0};
+  StabilizerSettings s;
+  Stabilizer stab(160, 90, s, std::make_unique<ScriptedEstimator>(motions));
+  std::vector<FrameResult> out;
+  for (int i = 0; i < 60; ++i) {
+    stab.push(blank_input(), i / 30.0);
+    while (auto r = stab.pop()) out.push_back(*r);
+  }
+  while (auto r = stab.pop(true)) out.push_back(*r);
+  CHECK(out.size() == 60);
+  // Gaussian weights over offsets 0..7 at sigma 6: frame 0 holds about a
+  // sixth of them, so the start is about 10 / 6 px from the steady path.
+  const double start = out[0].physics_path.dx;
+  CHECK(start > -10.0 + 1.0 && start < -10.0 + 2.5);
+  for (const FrameResult& r : out) CHECK(std::isfinite(r.physics_path.dx));
+}
+
+TEST(a_stream_shorter_than_half_a_window_still_starts_and_drains) {
+  StabilizerSettings s;
+  Stabilizer stab(160, 90, s,
+                  std::make_unique<ScriptedEstimator>(
+                      std::vector<Similarity>(3, Similarity{2, 0, 0, 0})));
+  for (int i = 0; i < 3; ++i) stab.push(blank_input(), i / 30.0);
+  CHECK(!stab.pop());
+  int out = 0;
+  while (auto r = stab.pop(true)) {
+    CHECK(std::isfinite(r->correction.dx));
+    ++out;
+  }
+  CHECK(out == 3);
+}
+
 TEST_MAIN()
