@@ -25,8 +25,10 @@ from collections import deque
 HERE = os.path.dirname(os.path.abspath(__file__))
 BUILD_PLUGIN = os.path.join(HERE, "..", "build", "gst")
 # Like env.sh: the plugin from the build tree when there is one, else the
-# installed one.  Before Gst.init, which reads the variable.
-if os.path.exists(os.path.join(BUILD_PLUGIN, "libgststableflow.so")):
+# installed one; unless the caller chose with GST_PLUGIN_PATH_1_0, which
+# overrides GST_PLUGIN_PATH.  Before Gst.init, which reads them.
+if os.path.exists(os.path.join(BUILD_PLUGIN, "libgststableflow.so")) and \
+        "GST_PLUGIN_PATH_1_0" not in os.environ:
     os.environ["GST_PLUGIN_PATH"] = os.pathsep.join(
         p for p in (os.path.normpath(BUILD_PLUGIN),
                     os.environ.get("GST_PLUGIN_PATH")) if p)

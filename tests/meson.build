@@ -21,3 +21,18 @@ if debian_python.found()
     args : [files('eval/test_eval.py')],
     suite : 'tools', timeout : 300)
 endif
+
+# The example monitoring application (PyGObject from Debian), on its test
+# source for two seconds.  Needs the Debian interpreter: there only are
+# python3-gi and the GStreamer typelibs that tools/install-deps.sh installs.
+example_python = find_program('/usr/bin/python3', required : get_option('tests'))
+if example_python.found()
+  monitor_env = environment()
+  monitor_env.set('GST_PLUGIN_SYSTEM_PATH_1_0', '')
+  monitor_env.set('GST_PLUGIN_PATH_1_0', plugin_build_dir + ':' + system_plugins_dir)
+  monitor_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'test_monitor.registry')
+  test('test_monitor', example_python,
+    args : [files('examples/test_monitor.py')],
+    env : monitor_env, suite : 'examples', timeout : 120,
+    depends : gst_plugin)
+endif
