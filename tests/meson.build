@@ -5,6 +5,7 @@ core_tests = [
   'test_border_warp',
   'test_stabilizer',
   'test_synthetic',
+  'test_scene_cut',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

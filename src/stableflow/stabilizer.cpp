@@ -51,6 +51,7 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
 
 void Stabilizer::reset() {
   estimator_->reset();
+  cuts_.reset();
   clock_.reset();
   physics_ = SpringDamperPath();
   measured_path_ = Similarity();
@@ -85,6 +86,10 @@ void Stabilizer::push(const AnalysisInput& input,
 
   measured_path_ = measured_path_ + r.estimate.motion;
   r.measured_path = measured_path_;
+  // A new scene owes nothing to the old one's path: start the first pass
+  // afresh here (pop() keeps the Gaussian on one side of the cut too).
+  r.scene_cut = cuts_.update(denoised_, r.estimate.valid);
+  if (r.scene_cut) physics_.reset(measured_path_);
   const auto physics_start = std::chrono::steady_clock::now();
   const double dt = clock_.step(timestamp);
   r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
@@ -100,9 +105,11 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
+  const auto [first, end] = scene_span(
+      frames_.size(), position, [this](size_t i) { return frames_[i].scene_cut; });
   r.smoothed_path = gaussian_smooth_at(
-      frames_.size(), position, weights_,
-      [this](size_t i) { return frames_[i].physics_path; });
+      end - first, position - first, weights_,
+      [this, first = first](size_t i) { return frames_[first + i].physics_path; });
   const CorrectionLimits limits =
       correction_limits(width_, height_, settings_.max_shift,
                         settings_.max_angle, settings_.model);

@@ -13,6 +13,7 @@
 #include "denoise.h"
 #include "frame_clock.h"
 #include "motion_estimator.h"
+#include "scene_cut.h"
 #include "spring_damper.h"
 #include "types.h"
 
@@ -84,6 +85,7 @@ class Stabilizer {
   LkEstimatorSettings estimator_settings_;
   FrameClock clock_;
   SpringDamperPath physics_;
+  SceneCutDetector cuts_;
   Similarity measured_path_;
   std::uint64_t next_index_ = 0;
   // Frames still in the window: up to radius_ already popped (the past half
