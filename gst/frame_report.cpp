@@ -33,6 +33,7 @@ frame_fields (const stableflow::FrameResult & r, double warp_seconds)
     {"motion-valid", r.estimate.valid ? 1.0 : 0.0, true},
     {"features", (double) r.estimate.features, true},
     {"inliers", (double) r.estimate.inliers, true},
+    {"scene-cut", r.scene_cut ? 1.0 : 0.0, true},
     {"motion-dx", m.dx, false},
     {"motion-dy", m.dy, false},
     {"motion-angle", m.angle * kDegrees, false},

@@ -136,9 +136,12 @@ struct _GstStableflow
   GstStableflowState *state;
 };
 
+/* Below 9 pixels a side a frame has room for hardly any corners (they keep
+ * 4 pixels apart), so such caps are refused rather than passed through
+ * untouched; so is interlaced video, whose fields the warp would mix. */
 #define VIDEO_CAPS \
   "video/x-raw, format = (string) " STABLEFLOW_VIDEO_FORMATS ", " \
-  "width = (int) [ 16, 32767 ], height = (int) [ 16, 32767 ], " \
+  "width = (int) [ 9, 32767 ], height = (int) [ 9, 32767 ], " \
   "framerate = (fraction) [ 0/1, MAX ], " \
   "interlace-mode = (string) progressive"
 

@@ -664,6 +664,370 @@ GST_START_TEST (test_short_buffer_passes_unchanged)
 
 GST_END_TEST;
 
+/* ---- bad and unusual input ---- */
+
+static const GstStructure *
+frame_figures (GstBuffer * buf)
+{
+  GstCustomMeta *meta = gst_buffer_get_custom_meta (buf,
+      "StableflowFrameMeta");
+  fail_unless (meta != NULL, "a frame has no meta");
+  return gst_custom_meta_get_structure (meta);
+}
+
+static gdouble
+figure (GstBuffer * buf, const gchar * name)
+{
+  gdouble v = 0.0;
+  fail_unless (gst_structure_get_double (frame_figures (buf), name, &v),
+      "no %s", name);
+  return v;
+}
+
+static gint
+int_figure (GstBuffer * buf, const gchar * name)
+{
+  gint v = 0;
+  fail_unless (gst_structure_get_int (frame_figures (buf), name, &v),
+      "no %s", name);
+  return v;
+}
+
+static gboolean
+field_is_finite (G_GNUC_UNUSED GQuark field, const GValue * value,
+    G_GNUC_UNUSED gpointer user_data)
+{
+  return !G_VALUE_HOLDS_DOUBLE (value) ||
+      std::isfinite (g_value_get_double (value));
+}
+
+/* Every figure of the frame is a number (no NaN, no infinity). */
+static void
+check_figures_finite (GstBuffer * buf, guint i)
+{
+  fail_unless (gst_structure_foreach (frame_figures (buf), field_is_finite,
+          NULL), "frame %u: a figure is not finite: %" GST_PTR_FORMAT, i,
+      frame_figures (buf));
+}
+
+static double
+correction_size (GstBuffer * buf)
+{
+  return std::hypot (figure (buf, "correction-dx"),
+      figure (buf, "correction-dy"));
+}
+
+/* The frames a test pushes, each as the picture it shows. */
+typedef std::vector < cv::Mat > Pictures;
+
+/* Pushes the pictures as frames 0 .. n - 1, then EOS; returns the n output
+ * buffers (each checked for its PTS and finite figures). */
+static std::vector < GstBuffer * >
+stabilize_pictures (GstHarness * h, const GstVideoInfo * info,
+    const Pictures & pictures)
+{
+  for (guint i = 0; i < pictures.size (); ++i)
+    fail_unless_equals_int (gst_harness_push (h, make_frame (info,
+                pictures[i], i)), GST_FLOW_OK);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), pictures.size ());
+  std::vector < GstBuffer * >out;
+  for (guint i = 0; i < pictures.size (); ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    check_figures_finite (buf, i);
+    out.push_back (buf);
+  }
+  return out;
+}
+
+static void
+unref_all (std::vector < GstBuffer * >&buffers)
+{
+  for (GstBuffer * b:buffers)
+    gst_buffer_unref (b);
+  buffers.clear ();
+}
+
+static cv::Mat
+view_of (const cv::Mat & picture, const stableflow::Similarity & camera,
+    const GstVideoInfo * info)
+{
+  cv::Mat gray;
+  stableflow::render_view (picture, camera, cv::Size (GST_VIDEO_INFO_WIDTH
+          (info), GST_VIDEO_INFO_HEIGHT (info)), gray);
+  return gray;
+}
+
+/* Scene A shaken, its camera stepping 12 px sideways just before frame
+ * `cut` (so that the correction is large there), then scene B shaken. */
+static Pictures
+spliced_scenes (const GstVideoInfo * info, guint cut, guint n)
+{
+  static const cv::Mat other = stableflow::make_texture (cv::Size (640, 480),
+      11);
+  Pictures p;
+  for (guint i = 0; i < n; ++i) {
+    stableflow::Similarity camera = shake_at (i);
+    if (i < cut)
+      camera.dx += 4.0 * CLAMP ((gint) i - (gint) cut + 5, 0, 3);
+    p.push_back (view_of (i < cut ? scene () : other, camera, info));
+  }
+  return p;
+}
+
+GST_START_TEST (test_scene_cut_restarts_the_path)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 320, 240);
+  GstHarness *h = harness_for (&info);
+  const guint cut = 40, n = 70;
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info,
+      spliced_scenes (&info, cut, n));
+  for (guint i = 0; i < n; ++i)
+    fail_unless_equals_int (int_figure (out[i], "scene-cut"), i == cut);
+  /* The old scene needed a large correction when it ended; the new one
+   * starts from next to none, not from what the old one left. */
+  fail_unless (correction_size (out[cut - 1]) > 5.0,
+      "the test's step is too small: %.2f", correction_size (out[cut - 1]));
+  fail_unless (correction_size (out[cut]) < 1.5,
+      "correction %.2f px right after the cut", correction_size (out[cut]));
+  fail_unless_equals_int (int_figure (out[cut], "motion-valid"), 0);
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static cv::Mat
+flat (const GstVideoInfo * info, guint8 level)
+{
+  return cv::Mat (GST_VIDEO_INFO_HEIGHT (info), GST_VIDEO_INFO_WIDTH (info),
+      CV_8U, cv::Scalar (level));
+}
+
+GST_START_TEST (test_featureless_frames_keep_the_correction_continuous)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  GstHarness *h = harness_for (&info, "border=black");
+  /* The shaken scene (a 12 px step just before the burst), 5 black, 5
+   * overexposed, 5 mid-grey frames, the scene again. */
+  Pictures p = spliced_scenes (&info, 30, 30);
+  for (guint8 level:{
+        0, 255, 128})
+    for (guint i = 0; i < 5; ++i)
+      p.push_back (flat (&info, level));
+  for (guint i = 45; i < 60; ++i)
+    p.push_back (shaken_view (&info, i));
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  fail_unless (correction_size (out[29]) > 3.0,
+      "the test's step is too small: %.2f", correction_size (out[29]));
+  for (guint i = 0; i < out.size (); ++i)
+    fail_unless_equals_int (int_figure (out[i], "scene-cut"), 0);
+  /* Through the burst and back into the scene the path holds: the
+   * correction moves on smoothly (still settling after the step), by under
+   * a pixel a frame. */
+  for (guint i = 30; i <= 45; ++i) {
+    const double step = std::hypot (figure (out[i], "correction-dx") -
+        figure (out[i - 1], "correction-dx"), figure (out[i],
+            "correction-dy") - figure (out[i - 1], "correction-dy"));
+    fail_unless (step < 1.0, "frame %u: the correction jumps %.2f px", i,
+        step);
+  }
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_noise_frames_pass_and_the_scene_after_them_starts_afresh)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  GstHarness *h = harness_for (&info);
+  Pictures p;
+  for (guint i = 0; i < 20; ++i)
+    p.push_back (shaken_view (&info, i));
+  for (guint i = 0; i < 10; ++i) {
+    cv::Mat noise = flat (&info, 0);
+    cv::RNG (i).fill (noise, cv::RNG::UNIFORM, 0, 256);
+    p.push_back (noise);
+  }
+  for (guint i = 30; i < 50; ++i)
+    p.push_back (shaken_view (&info, i));
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  /* Noise is a full-frame change, and so is the scene coming back: a cut
+   * each, nothing in between. */
+  for (guint i = 0; i < out.size (); ++i)
+    fail_unless_equals_int (int_figure (out[i], "scene-cut"),
+        i == 20 || i == 30);
+  for (guint i = 20; i <= 30; ++i)
+    fail_unless (correction_size (out[i]) < 1.5,
+        "frame %u: correction %.2f px over noise", i, correction_size (out[i]));
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Pushes `n` shaken frames of `info` from PTS index `start`, checking that
+ * what comes out has the size and figures of these caps. */
+static void
+push_under_caps (GstHarness * h, const GstVideoInfo * info, guint start,
+    guint n)
+{
+  gst_harness_set_src_caps (h, gst_video_info_to_caps (info));
+  for (guint i = start; i < start + n; ++i)
+    fail_unless_equals_int (gst_harness_push (h, make_frame (info,
+                shaken_view (info, i), i)), GST_FLOW_OK);
+}
+
+static void
+pull_under_caps (GstHarness * h, const GstVideoInfo * info, guint start,
+    guint n)
+{
+  for (guint i = start; i < start + n; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless (buf != NULL, "frame %u missing", i);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    fail_unless_equals_uint64 (gst_buffer_get_size (buf),
+        GST_VIDEO_INFO_SIZE (info));
+    check_figures_finite (buf, i);
+    /* The state restarted with the caps: frames count from 0 again. */
+    fail_unless_equals_int (int_figure (buf, "frame"), i - start);
+    gst_buffer_unref (buf);
+  }
+}
+
+GST_START_TEST (test_resolution_and_format_change_mid_stream)
+{
+  const GstVideoInfo infos[] = {
+    video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120),
+    video_info (GST_VIDEO_FORMAT_I420, 242, 138),
+    video_info (GST_VIDEO_FORMAT_RGBA, 96, 200),
+  };
+  GstHarness *h = harness_for (&infos[0]);
+  guint first = 0;
+  for (const GstVideoInfo & info:infos) {
+    push_under_caps (h, &info, first, 25);
+    first += 25;
+  }
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), first);
+  first = 0;
+  for (const GstVideoInfo & info:infos) {
+    pull_under_caps (h, &info, first, 25);
+    first += 25;
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Frames go in with `pts` (and no DTS); each must come out, in order, with
+ * its own PTS and finite figures. */
+static void
+check_timestamps_kept (const GstVideoInfo * info,
+    const std::vector < GstClockTime > &pts)
+{
+  GstHarness *h = harness_for (info);
+  for (guint i = 0; i < pts.size (); ++i) {
+    GstBuffer *buf = make_frame (info, shaken_view (info, i), i);
+    GST_BUFFER_PTS (buf) = pts[i];
+    GST_BUFFER_DTS (buf) = GST_CLOCK_TIME_NONE;
+    GST_BUFFER_DURATION (buf) = GST_CLOCK_TIME_NONE;
+    fail_unless_equals_int (gst_harness_push (h, buf), GST_FLOW_OK);
+  }
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), pts.size ());
+  for (guint i = 0; i < pts.size (); ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), pts[i]);
+    fail_unless_equals_int (int_figure (buf, "frame"), i);
+    check_figures_finite (buf, i);
+    gst_buffer_unref (buf);
+  }
+  gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_missing_irregular_and_backwards_timestamps)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  const GstClockTime none = GST_CLOCK_TIME_NONE, ms = GST_MSECOND;
+  /* No timestamps at all. */
+  check_timestamps_kept (&info, std::vector < GstClockTime > (30, none));
+  /* Variable rate (0/1): irregular steps, gaps, repeats, steps back, and
+   * some missing. */
+  GST_VIDEO_INFO_FPS_N (&info) = 0;
+  GST_VIDEO_INFO_FPS_D (&info) = 1;
+  std::vector < GstClockTime > pts;
+  const GstClockTime steps[] = { 10 * ms, 45 * ms, 33 * ms, 0, 100 * ms };
+  GstClockTime t = 0;
+  for (guint i = 0; i < 40; ++i) {
+    t += steps[i % 5];
+    if (i % 11 == 7)
+      t -= 80 * ms;             /* backwards */
+    if (i == 20)
+      t += 5 * GST_SECOND;      /* a stall */
+    pts.push_back (i % 13 == 5 ? none : t);
+  }
+  check_timestamps_kept (&info, pts);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_odd_sizes_are_stabilized)
+{
+  struct
+  {
+    GstVideoFormat format;
+    gint width, height;
+    const gchar *settings;
+    guint frames;
+  } cases[] = {
+    {GST_VIDEO_FORMAT_I420, 17, 9, "", 20},
+    {GST_VIDEO_FORMAT_GRAY8, 9, 9, "", 20},
+    {GST_VIDEO_FORMAT_RGB, 17, 9, "border=replicate", 20},
+    {GST_VIDEO_FORMAT_NV12, 4097, 2161, "window=3", 6},
+  };
+  for (const auto & c:cases) {
+    GstVideoInfo info = video_info (c.format, c.width, c.height);
+    GstHarness *h = harness_for (&info, c.settings);
+    Pictures p;
+    for (guint i = 0; i < c.frames; ++i)
+      p.push_back (view_of (scene (), shake_at (i), &info));
+    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+    for (GstBuffer * b:out)
+      fail_unless_equals_uint64 (gst_buffer_get_size (b),
+          GST_VIDEO_INFO_SIZE (&info));
+    unref_all (out);
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_smallest_size_taken)
+{
+  GstHarness *h = gst_harness_new ("stableflow");
+  GstPad *sink = gst_element_get_static_pad (h->element, "sink");
+  const gchar *refused[] = {
+    "video/x-raw,format=I420,width=8,height=9,framerate=30/1",
+    "video/x-raw,format=I420,width=9,height=8,framerate=30/1",
+  };
+  for (const gchar * s:refused) {
+    GstCaps *caps = gst_caps_from_string (s);
+    fail_if (gst_pad_query_accept_caps (sink, caps), "accepted %s", s);
+    gst_caps_unref (caps);
+  }
+  GstCaps *ok = gst_caps_from_string
+      ("video/x-raw,format=I420,width=9,height=9,framerate=30/1");
+  fail_unless (gst_pad_query_accept_caps (sink, ok));
+  gst_caps_unref (ok);
+  gst_object_unref (sink);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -687,6 +1051,14 @@ stableflow_suite (void)
   tcase_add_test (tc, test_window_is_fixed_while_playing);
   tcase_add_test (tc, test_per_frame_figures);
   tcase_add_test (tc, test_short_buffer_passes_unchanged);
+  tcase_add_test (tc, test_scene_cut_restarts_the_path);
+  tcase_add_test (tc, test_featureless_frames_keep_the_correction_continuous);
+  tcase_add_test (tc,
+      test_noise_frames_pass_and_the_scene_after_them_starts_afresh);
+  tcase_add_test (tc, test_resolution_and_format_change_mid_stream);
+  tcase_add_test (tc, test_missing_irregular_and_backwards_timestamps);
+  tcase_add_test (tc, test_odd_sizes_are_stabilized);
+  tcase_add_test (tc, test_smallest_size_taken);
   return s;
 }
 
