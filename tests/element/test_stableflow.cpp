@@ -1028,6 +1028,174 @@ GST_START_TEST (test_smallest_size_taken)
 
 GST_END_TEST;
 
+/* A value of `property`'s own type, from its string form. */
+static void
+property_value (GstElement * element, const gchar * property,
+    const gchar * text, GValue * value)
+{
+  GParamSpec *pspec = g_object_class_find_property (G_OBJECT_GET_CLASS
+      (element), property);
+  fail_unless (pspec != NULL, "no property %s", property);
+  g_value_init (value, pspec->value_type);
+  fail_unless (gst_value_deserialize (value, text), "%s=%s", property, text);
+}
+
+GST_START_TEST (test_every_property_changes_while_streaming)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
+  GstHarness *h = harness_for (&info);
+  /* Two threads a property, setting two values: it keeps flipping. */
+  const gchar *flips[][3] = {
+    {"k-rotation", "0.01", "1000"},
+    {"damping", "path", "rest"},
+    {"border", "black", "replicate"},
+    {"border", "crop", "black"},
+    {"max-angle", "0", "45"},
+    {"analysis-width", "0", "64"},
+    {"max-features", "10", "5000"},
+    {"motion-model", "translation", "similarity"},
+    {"denoise", "median", "gaussian"},
+    {"post-messages", "true", "false"},
+  };
+  std::vector < GstHarnessThread * >threads;
+  for (const auto & f:flips) {
+    for (guint v = 1; v <= 2; ++v) {
+      GValue value = G_VALUE_INIT;
+      property_value (h->element, f[0], f[v], &value);
+      threads.push_back (gst_harness_stress_property_start_full (h, f[0],
+              &value, 200));
+      g_value_unset (&value);
+    }
+  }
+  push_shaken (h, &info, 60);
+  for (GstHarnessThread * t:threads)
+    gst_harness_stress_thread_stop (t);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 60);
+  for (guint i = 0; i < 60; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (buf), i * FRAME_DURATION);
+    check_figures_finite (buf, i);
+    gst_buffer_unref (buf);
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* The numeric properties stableflow itself defines. */
+static std::vector < GParamSpec * >
+numeric_properties (void)
+{
+  GstElement *element = gst_element_factory_make ("stableflow", NULL);
+  fail_unless (element != NULL);
+  GObjectClass *klass = G_OBJECT_GET_CLASS (element);
+  guint n = 0;
+  GParamSpec **all = g_object_class_list_properties (klass, &n);
+  std::vector < GParamSpec * >out;
+  for (guint i = 0; i < n; ++i)
+    if (all[i]->owner_type == G_TYPE_FROM_CLASS (klass) &&
+        (G_IS_PARAM_SPEC_DOUBLE (all[i]) || G_IS_PARAM_SPEC_INT (all[i])))
+      out.push_back (all[i]);
+  g_free (all);
+  gst_object_unref (element);   /* the class stays: the plugin is loaded */
+  fail_unless (out.size () >= 8, "only %zu numeric properties", out.size ());
+  return out;
+}
+
+/* "name=minimum" (or maximum) for one property. */
+static std::string
+extreme_setting (GParamSpec * pspec, bool maximum)
+{
+  gchar text[G_ASCII_DTOSTR_BUF_SIZE];
+  if (G_IS_PARAM_SPEC_DOUBLE (pspec)) {
+    GParamSpecDouble *d = G_PARAM_SPEC_DOUBLE (pspec);
+    g_ascii_dtostr (text, sizeof text, maximum ? d->maximum : d->minimum);
+  } else {
+    GParamSpecInt *i = G_PARAM_SPEC_INT (pspec);
+    g_snprintf (text, sizeof text, "%d", maximum ? i->maximum : i->minimum);
+  }
+  return std::string (pspec->name) + "=" + text;
+}
+
+/* Shaken frames through stableflow with `settings`: every frame out with
+ * finite figures, the correction within the frame. */
+static void
+check_finite_with (const std::string & settings)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
+  GstHarness *h = harness_for (&info, settings.c_str ());
+  Pictures p;
+  for (guint i = 0; i < 30; ++i)
+    p.push_back (shaken_view (&info, i));
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  for (GstBuffer * b:out) {
+    fail_unless (std::fabs (figure (b, "correction-dx")) <= 160,
+        "%s: correction-dx %f", settings.c_str (), figure (b, "correction-dx"));
+    fail_unless (figure (b, "zoom") >= 1.0, "%s", settings.c_str ());
+  }
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_extreme_property_values_stay_finite)
+{
+  const std::vector < GParamSpec * >props = numeric_properties ();
+  for (bool maximum:{
+        false, true}) {
+    std::string together;
+    for (GParamSpec * pspec:props) {
+      const std::string one = extreme_setting (pspec, maximum);
+      check_finite_with (one);
+      together += one + " ";
+    }
+    check_finite_with (together);
+    check_finite_with (together + "motion-model=similarity damping=rest");
+  }
+}
+
+GST_END_TEST;
+
+/* The value just outside a numeric property's range, below or above. */
+static void
+outside_range (GParamSpec * pspec, bool above, GValue * value)
+{
+  g_value_init (value, pspec->value_type);
+  if (G_IS_PARAM_SPEC_DOUBLE (pspec)) {
+    GParamSpecDouble *d = G_PARAM_SPEC_DOUBLE (pspec);
+    g_value_set_double (value, above ? d->maximum * 2 + 1 : d->minimum - 1);
+  } else {
+    GParamSpecInt *i = G_PARAM_SPEC_INT (pspec);
+    g_value_set_int (value, above ? i->maximum + 1 : i->minimum - 1);
+  }
+}
+
+GST_START_TEST (test_out_of_range_values_are_refused)
+{
+  GstElement *element = gst_element_factory_make ("stableflow", NULL);
+  for (GParamSpec * pspec:numeric_properties ()) {
+    for (bool above:{
+          false, true}) {
+      GValue before = G_VALUE_INIT, bad = G_VALUE_INIT, after = G_VALUE_INIT;
+      g_value_init (&before, pspec->value_type);
+      g_value_init (&after, pspec->value_type);
+      g_object_get_property (G_OBJECT (element), pspec->name, &before);
+      outside_range (pspec, above, &bad);
+      ASSERT_WARNING (g_object_set_property (G_OBJECT (element), pspec->name,
+              &bad));
+      g_object_get_property (G_OBJECT (element), pspec->name, &after);
+      fail_unless (gst_value_compare (&before, &after) == GST_VALUE_EQUAL,
+          "%s took an out-of-range value", pspec->name);
+      g_value_unset (&before);
+      g_value_unset (&bad);
+      g_value_unset (&after);
+    }
+  }
+  gst_object_unref (element);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -1059,6 +1227,9 @@ stableflow_suite (void)
   tcase_add_test (tc, test_missing_irregular_and_backwards_timestamps);
   tcase_add_test (tc, test_odd_sizes_are_stabilized);
   tcase_add_test (tc, test_smallest_size_taken);
+  tcase_add_test (tc, test_every_property_changes_while_streaming);
+  tcase_add_test (tc, test_extreme_property_values_stay_finite);
+  tcase_add_test (tc, test_out_of_range_values_are_refused);
   return s;
 }
 
