@@ -705,9 +705,12 @@ field_is_finite (G_GNUC_UNUSED GQuark field, const GValue * value,
 static void
 check_figures_finite (GstBuffer * buf, guint i)
 {
-  fail_unless (gst_structure_foreach (frame_figures (buf), field_is_finite,
-          NULL), "frame %u: a figure is not finite: %" GST_PTR_FORMAT, i,
-      frame_figures (buf));
+  const GstStructure *s = frame_figures (buf);
+  if (gst_structure_foreach (s, field_is_finite, NULL))
+    return;
+  gchar *text = gst_structure_to_string (s);
+  fail_unless (FALSE, "frame %u: a figure is not finite: %s", i, text);
+  g_free (text);
 }
 
 static double
