@@ -54,7 +54,8 @@ class Stabilizer {
     clock_.set_nominal_step(seconds);
   }
 
-  // Adds the next frame.  `timestamp` in seconds, if known.  `discontinuous`
+  // Adds the next frame.  `timestamp` in seconds, if known.  A frame that
+  // starts a new scene (see scene_cut.h) restarts the path.  `discontinuous`
   // says that this frame does not follow the previous one (a seek, lost
   // frames): its motion is taken as unknown and the path held.
   void push(const AnalysisInput& input, std::optional<double> timestamp,
