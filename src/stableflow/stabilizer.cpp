@@ -51,6 +51,7 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
 
 void Stabilizer::reset() {
   estimator_->reset();
+  cuts_.reset();
   clock_.reset();
   physics_ = SpringDamperPath();
   startup_steps_.clear();
@@ -87,6 +88,13 @@ void Stabilizer::push(const AnalysisInput& input,
 
   measured_path_ = measured_path_ + r.estimate.motion;
   r.measured_path = measured_path_;
+  // A new scene owes nothing to the old one's path: the first pass starts
+  // afresh from it (and the Gaussian keeps to one side of the cut).
+  r.scene_cut = cuts_.update(denoised_, r.estimate.valid);
+  if (r.scene_cut) {
+    if (!startup_steps_.empty()) start_physics();
+    physics_ = SpringDamperPath();
+  }
   const auto physics_start = std::chrono::steady_clock::now();
   const double dt = clock_.step(timestamp);
   if (physics_.started()) {
@@ -95,7 +103,7 @@ void Stabilizer::push(const AnalysisInput& input,
   } else {
     startup_steps_.push_back(dt);
     frames_.push_back(r);
-    if (frames_.size() > static_cast<size_t>(radius_)) start_physics();
+    if (startup_steps_.size() > static_cast<size_t>(radius_)) start_physics();
   }
   frames_.back().smooth_seconds = seconds_since(physics_start);
 }
@@ -104,14 +112,15 @@ void Stabilizer::start_physics() {
   // The virtual camera starts at the Gaussian mean of the first frames'
   // measured paths rather than on the first frame, whose shake would
   // otherwise be held and let go only slowly.
+  const size_t first = first_waiting();
   const Similarity start = gaussian_smooth_at(
-      frames_.size(), 0, weights_,
-      [this](size_t i) { return frames_[i].measured_path; });
-  physics_.start(start, frames_[0].measured_path);
-  frames_[0].physics_path = start;
-  for (size_t i = 1; i < frames_.size(); ++i)
+      frames_.size() - first, 0, weights_,
+      [this, first](size_t i) { return frames_[first + i].measured_path; });
+  physics_.start(start, frames_[first].measured_path);
+  frames_[first].physics_path = start;
+  for (size_t i = first + 1; i < frames_.size(); ++i)
     frames_[i].physics_path = physics_.advance(
-        frames_[i].measured_path, startup_steps_[i], settings_.spring);
+        frames_[i].measured_path, startup_steps_[i - first], settings_.spring);
   startup_steps_.clear();
 }
 
@@ -120,13 +129,11 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   if (position >= frames_.size()) return std::nullopt;
   const size_t ahead = frames_.size() - 1 - position;
   if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
-  if (!physics_.started()) start_physics();
+  if (position >= first_waiting()) start_physics();  // draining a short start
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
-  r.smoothed_path = gaussian_smooth_at(
-      frames_.size(), position, weights_,
-      [this](size_t i) { return frames_[i].physics_path; });
+  r.smoothed_path = smooth_at(position);
   r.correction = bound_correction(r.smoothed_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
   r.smooth_seconds += seconds_since(start);
@@ -141,11 +148,16 @@ CorrectionLimits Stabilizer::limits() const {
                            settings_.max_angle, settings_.model);
 }
 
+Similarity Stabilizer::smooth_at(size_t i) const {
+  const auto [first, end] = scene_span(
+      first_waiting(), i, [this](size_t j) { return frames_[j].scene_cut; });
+  return gaussian_smooth_at(
+      end - first, i - first, weights_,
+      [this, first = first](size_t j) { return frames_[first + j].physics_path; });
+}
+
 Similarity Stabilizer::correction_at(size_t i) const {
-  const Similarity smoothed = gaussian_smooth_at(
-      frames_.size(), i, weights_,
-      [this](size_t j) { return frames_[j].physics_path; });
-  return bound_correction(smoothed - frames_[i].measured_path, limits());
+  return bound_correction(smooth_at(i) - frames_[i].measured_path, limits());
 }
 
 double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
@@ -156,7 +168,7 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   const double ceiling = crop_zoom(limits(), width_, height_);
   zoom_needs_.clear();
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
-  for (size_t i = position + 1; i < frames_.size(); ++i)
+  for (size_t i = position + 1; i < first_waiting(); ++i)
     zoom_needs_.push_back(
         needed_zoom(correction_at(i), width_, height_, ceiling));
   return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());

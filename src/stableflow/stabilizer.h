@@ -13,6 +13,7 @@
 #include "denoise.h"
 #include "frame_clock.h"
 #include "motion_estimator.h"
+#include "scene_cut.h"
 #include "spring_damper.h"
 #include "types.h"
 
@@ -53,7 +54,8 @@ class Stabilizer {
     clock_.set_nominal_step(seconds);
   }
 
-  // Adds the next frame.  `timestamp` in seconds, if known.  `discontinuous`
+  // Adds the next frame.  `timestamp` in seconds, if known.  A frame that
+  // starts a new scene (see scene_cut.h) restarts the path.  `discontinuous`
   // says that this frame does not follow the previous one (a seek, lost
   // frames): its motion is taken as unknown and the path held.
   void push(const AnalysisInput& input, std::optional<double> timestamp,
@@ -76,6 +78,10 @@ class Stabilizer {
  private:
   void trim_history();
   void start_physics();
+  size_t first_waiting() const { return frames_.size() - startup_steps_.size(); }
+  // The Gaussian pass at frames_[i], over the frames of its own scene that
+  // have a first-pass path.
+  Similarity smooth_at(size_t i) const;
   // The bounded correction of frames_[i] from the frames there are: final
   // for a frame whose window is full, provisional for the frames ahead.
   Similarity correction_at(size_t i) const;
@@ -90,7 +96,10 @@ class Stabilizer {
   LkEstimatorSettings estimator_settings_;
   FrameClock clock_;
   SpringDamperPath physics_;
-  std::vector<double> startup_steps_;  // time steps of frames not yet started
+  SceneCutDetector cuts_;
+  // Time steps of the last frames pushed, whose first pass waits for
+  // start_physics(): those of a stream's or a scene's first half window.
+  std::vector<double> startup_steps_;
   Similarity measured_path_;
   std::uint64_t next_index_ = 0;
   // Frames still in the window: up to radius_ already popped (the past half
