@@ -11,6 +11,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "stableflow/border.h"
 #include "stableflow/shake.h"
 #include "stableflow/synthetic_scene.h"
 
@@ -414,7 +415,7 @@ check_passes_unchanged (const gchar * settings, const cv::Mat & picture)
   const std::vector < cv::Mat > out = pull_all (h, &info, 20);
   for (const cv::Mat & frame:out)
     fail_unless (cv::norm (frame, picture, cv::NORM_INF) == 0,
-        "stableflow %s changed a featureless frame", settings);
+        "stableflow %s changed a frame that needs no correction", settings);
   gst_harness_teardown (h);
 }
 
@@ -778,6 +779,60 @@ spliced_scenes (const GstVideoInfo * info, guint cut, guint n)
   }
   return p;
 }
+
+GST_START_TEST (test_still_camera_passes_unchanged)
+{
+  /* A textured scene that does not move: at the defaults no correction and
+   * no zoom, so not even a resampling (a fixed crop zoom would blur it). */
+  cv::Mat still;
+  stableflow::render_view (scene (), stableflow::Similarity (),
+      cv::Size (160, 120), still);
+  check_passes_unchanged ("", still);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_default_zoom_covers_every_correction)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 320, 180);
+  GstHarness *h = harness_for (&info);
+  Pictures p;
+  for (guint i = 0; i < 60; ++i) {
+    stableflow::Similarity camera = shake_at (i);
+    camera.angle = 0.012 * std::sin (i * 0.9);  /* about 0.7 degrees */
+    cv::Mat view;
+    stableflow::render_view (scene (), camera, cv::Size (320, 180), view);
+    p.push_back (view);
+  }
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  const stableflow::CorrectionLimits limits =
+      stableflow::correction_limits (320, 180, 0.05, 2.0,
+      stableflow::MotionModel::kRigid);
+  const double ceiling = stableflow::crop_zoom (limits, 320, 180);
+  /* The first frame may start at any zoom: nothing was shown before it. */
+  double previous = figure (out[0], "zoom"), largest = 1.0;
+  for (guint i = 0; i < out.size (); ++i) {
+    stableflow::Similarity c;
+    c.dx = figure (out[i], "correction-dx");
+    c.dy = figure (out[i], "correction-dy");
+    c.angle = figure (out[i], "correction-angle") * G_PI / 180.0;
+    const double zoom = figure (out[i], "zoom");
+    /* Enough for this frame's correction (no border shows)... */
+    fail_unless (zoom >= stableflow::needed_zoom (c, 320, 180,
+            ceiling) - 1e-9, "frame %u: zoom %.4f leaves a border", i, zoom);
+    /* ...never more than the fixed crop, and no jumps. */
+    fail_unless (zoom <= ceiling + 1e-9);
+    fail_unless (std::fabs (zoom - previous) < 0.01,
+        "frame %u: zoom jumps from %.4f to %.4f", i, previous, zoom);
+    previous = zoom;
+    largest = std::max (largest, zoom);
+  }
+  fail_unless (largest > 1.01, "the test's shake asks for no zoom");
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
 
 /* The corrections of `from` .. `from + count - 1` in `out` are those of a
  * stream that begins at `from`: a new scene owes nothing to the old one. */
@@ -1257,6 +1312,8 @@ stableflow_suite (void)
   tcase_add_test (tc, test_every_property_changes_while_streaming);
   tcase_add_test (tc, test_extreme_property_values_stay_finite);
   tcase_add_test (tc, test_out_of_range_values_are_refused);
+  tcase_add_test (tc, test_still_camera_passes_unchanged);
+  tcase_add_test (tc, test_default_zoom_covers_every_correction);
   return s;
 }
 
