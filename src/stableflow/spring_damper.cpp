@@ -27,21 +27,25 @@ int SpringDamperAxis::substeps(double dt, double k) {
   return static_cast<int>(std::clamp(n, 1.0, double(kMaxSubsteps)));
 }
 
-double SpringDamperAxis::advance(double path_before, double path, double dt,
+double SpringDamperAxis::advance(double path_before, double path,
+                                 double lead_before, double lead, double dt,
                                  double k, DamperAnchor anchor) {
-  if (!(dt > 0.0) || !std::isfinite(path) || !std::isfinite(path_before)) {
+  if (!(dt > 0.0) || !std::isfinite(path) || !std::isfinite(path_before) ||
+      !std::isfinite(lead) || !std::isfinite(lead_before)) {
     return x_;
   }
   const double w = std::sqrt(k);
   const double c = 2.0 * w;
   const double path_velocity = (path - path_before) / dt;
+  const double lead_velocity = (lead - lead_before) / dt;
   const int n = substeps(dt, k);
   const double h = dt / n;
 
   // p(t) is linear across the frame interval; tau is time since its start.
   auto derivative = [&](double tau, const State& s) {
     const double p = path_before + path_velocity * tau;
-    const double guide_velocity = w * (p - s.g);
+    const double q = lead_before + lead_velocity * tau;
+    const double guide_velocity = w * (q - s.g);
     double reference = 0.0;  // kRest
     if (anchor == DamperAnchor::kPath) reference = path_velocity;
     if (anchor == DamperAnchor::kIntent) reference = guide_velocity;
@@ -68,30 +72,36 @@ void SpringDamperPath::reset(const Similarity& start) {
   y_.reset(start.dy);
   angle_.reset(start.angle);
   scale_.reset(start.log_scale);
-  last_path_ = start;
+  last_path_ = last_lead_ = start;
   started_ = true;
 }
 
 void SpringDamperPath::start(const Similarity& position,
-                             const Similarity& path) {
+                             const Similarity& path, const Similarity& lead) {
   reset(position);
   last_path_ = path;
+  last_lead_ = lead;
 }
 
-Similarity SpringDamperPath::advance(const Similarity& path, double dt,
+Similarity SpringDamperPath::advance(const Similarity& path,
+                                     const Similarity& lead, double dt,
                                      const SpringSettings& s) {
   if (!started_) {
     reset(path);
+    last_lead_ = lead;
     return path;
   }
+  const Similarity& p0 = last_path_;
+  const Similarity& q0 = last_lead_;
   Similarity out;
-  out.dx = x_.advance(last_path_.dx, path.dx, dt, s.k, s.anchor);
-  out.dy = y_.advance(last_path_.dy, path.dy, dt, s.k, s.anchor);
-  out.angle =
-      angle_.advance(last_path_.angle, path.angle, dt, s.k_rotation, s.anchor);
-  out.log_scale =
-      scale_.advance(last_path_.log_scale, path.log_scale, dt, s.k, s.anchor);
+  out.dx = x_.advance(p0.dx, path.dx, q0.dx, lead.dx, dt, s.k, s.anchor);
+  out.dy = y_.advance(p0.dy, path.dy, q0.dy, lead.dy, dt, s.k, s.anchor);
+  out.angle = angle_.advance(p0.angle, path.angle, q0.angle, lead.angle, dt,
+                             s.k_rotation, s.anchor);
+  out.log_scale = scale_.advance(p0.log_scale, path.log_scale, q0.log_scale,
+                                 lead.log_scale, dt, s.k, s.anchor);
   last_path_ = path;
+  last_lead_ = lead;
   return out;
 }
 

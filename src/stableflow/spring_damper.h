@@ -19,7 +19,9 @@ enum class DamperAnchor {
 // c = 2 sqrt(k) (damping ratio 1):
 //   anchor kPath: x'' = k (p - x) + c (p' - x')
 //   anchor kRest: x'' = k (p - x) - c x'
-//   anchor kIntent: x'' = k (p - x) + c (g' - x'), g' = sqrt(k) (p - g)
+//   anchor kIntent: x'' = k (p - x) + c (g' - x'), g' = sqrt(k) (q - g)
+// where q, what the guide follows, is the path itself or, when the caller
+// can see ahead, the path a few frames later (a "lead").
 // Time is in seconds, so k is in 1/s^2 and the undamped natural frequency is
 // sqrt(k) rad/s whatever the frame rate.
 class SpringDamperAxis {
@@ -32,7 +34,12 @@ class SpringDamperAxis {
   // Advances by dt seconds while the path moves linearly from its previous
   // value to `path`.  Returns the new position.
   double advance(double path_before, double path, double dt, double k,
-                 DamperAnchor anchor);
+                 DamperAnchor anchor) {
+    return advance(path_before, path, path_before, path, dt, k, anchor);
+  }
+  // The same with the guide following `lead` (linear from `lead_before`).
+  double advance(double path_before, double path, double lead_before,
+                 double lead, double dt, double k, DamperAnchor anchor);
   double position() const { return x_; }
   double velocity() const { return v_; }
 
@@ -48,7 +55,7 @@ class SpringDamperAxis {
 };
 
 struct SpringSettings {
-  double k = 3.0;           // translation and scale, 1/s^2
+  double k = 1.9;           // translation and scale, 1/s^2
   double k_rotation = 1.9;  // rotation, 1/s^2
   DamperAnchor anchor = DamperAnchor::kIntent;
 };
@@ -57,15 +64,22 @@ struct SpringSettings {
 class SpringDamperPath {
  public:
   void reset(const Similarity& start);
-  // Starts at rest at `position` while the path is at `path`.
-  void start(const Similarity& position, const Similarity& path);
+  // Starts at rest at `position` while the path is at `path` and the
+  // guide's lead at `lead`.
+  void start(const Similarity& position, const Similarity& path,
+             const Similarity& lead);
   Similarity advance(const Similarity& path, double dt,
-                     const SpringSettings& settings);
+                     const SpringSettings& settings) {
+    return advance(path, path, dt, settings);
+  }
+  // kIntent's guide follows `lead` instead of `path` (see SpringDamperAxis).
+  Similarity advance(const Similarity& path, const Similarity& lead,
+                     double dt, const SpringSettings& settings);
   bool started() const { return started_; }
 
  private:
   SpringDamperAxis x_, y_, angle_, scale_;
-  Similarity last_path_;
+  Similarity last_path_, last_lead_;
   bool started_ = false;
 };
 

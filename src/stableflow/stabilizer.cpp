@@ -54,7 +54,6 @@ void Stabilizer::reset() {
   cuts_.reset();
   clock_.reset();
   physics_ = SpringDamperPath();
-  startup_steps_.clear();
   measured_path_ = Similarity();
   next_index_ = 0;
   frames_.clear();
@@ -88,40 +87,11 @@ void Stabilizer::push(const AnalysisInput& input,
 
   measured_path_ = measured_path_ + r.estimate.motion;
   r.measured_path = measured_path_;
-  // A new scene owes nothing to the old one's path: the first pass starts
-  // afresh from it (and the Gaussian keeps to one side of the cut).
+  // A new scene owes nothing to the old one's path: pop() starts the first
+  // pass afresh there and keeps the Gaussian to one side of the cut.
   r.scene_cut = cuts_.update(denoised_, r.estimate.valid);
-  if (r.scene_cut) {
-    if (!startup_steps_.empty()) start_physics();
-    physics_ = SpringDamperPath();
-  }
-  const auto physics_start = std::chrono::steady_clock::now();
-  const double dt = clock_.step(timestamp);
-  if (physics_.started()) {
-    r.physics_path = physics_.advance(measured_path_, dt, settings_.spring);
-    frames_.push_back(r);
-  } else {
-    startup_steps_.push_back(dt);
-    frames_.push_back(r);
-    if (startup_steps_.size() > static_cast<size_t>(radius_)) start_physics();
-  }
-  frames_.back().smooth_seconds = seconds_since(physics_start);
-}
-
-void Stabilizer::start_physics() {
-  // The virtual camera starts at the Gaussian mean of the first frames'
-  // measured paths rather than on the first frame, whose shake would
-  // otherwise be held and let go only slowly.
-  const size_t first = first_waiting();
-  const Similarity start = gaussian_smooth_at(
-      frames_.size() - first, 0, weights_,
-      [this, first](size_t i) { return frames_[first + i].measured_path; });
-  physics_.start(start, frames_[first].measured_path);
-  frames_[first].physics_path = start;
-  for (size_t i = first + 1; i < frames_.size(); ++i)
-    frames_[i].physics_path = physics_.advance(
-        frames_[i].measured_path, startup_steps_[i - first], settings_.spring);
-  startup_steps_.clear();
+  r.step_seconds = clock_.step(timestamp);
+  frames_.push_back(r);
 }
 
 std::optional<FrameResult> Stabilizer::pop(bool draining) {
@@ -129,35 +99,55 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   if (position >= frames_.size()) return std::nullopt;
   const size_t ahead = frames_.size() - 1 - position;
   if (!draining && ahead < static_cast<size_t>(radius_)) return std::nullopt;
-  if (position >= first_waiting()) start_physics();  // draining a short start
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = smooth_at(position);
-  r.correction = bound_correction(r.smoothed_path - r.measured_path, limits());
+  r.physics_path = first_pass(physics_, position);
+  r.correction = bound_correction(r.physics_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
-  r.smooth_seconds += seconds_since(start);
+  r.smooth_seconds = seconds_since(start);
   ++popped_in_history_;
   FrameResult out = r;
   trim_history();
   return out;
 }
 
+Similarity Stabilizer::smooth_at(size_t i) const {
+  const auto [first, end] = scene_span(
+      frames_.size(), i, [this](size_t j) { return frames_[j].scene_cut; });
+  return gaussian_smooth_at(
+      end - first, i - first, weights_,
+      [this, first = first](size_t j) { return frames_[first + j].measured_path; });
+}
+
+Similarity Stabilizer::lead_at(size_t i) const {
+  const auto [first, end] = scene_span(
+      frames_.size(), i, [this](size_t j) { return frames_[j].scene_cut; });
+  (void)first;
+  const size_t j = std::min(i + static_cast<size_t>(radius_), end - 1);
+  return frames_[j].measured_path;
+}
+
+Similarity Stabilizer::first_pass(SpringDamperPath& physics, size_t i) const {
+  // The spring pulls towards the Gaussian of the path and its guide follows
+  // the path a half window ahead: the frames the Gaussian waits for anyway
+  // let the guide see a pan coming instead of learning of it late.  A
+  // stream or a scene starts at rest on its Gaussian (the mean of its first
+  // frames), not on its first frame's shake.
+  const Similarity target = smooth_at(i);
+  const Similarity lead = lead_at(i);
+  if (!physics.started() || frames_[i].scene_cut) {
+    physics.start(target, target, lead);
+    return target;
+  }
+  return physics.advance(target, lead, frames_[i].step_seconds,
+                         settings_.spring);
+}
+
 CorrectionLimits Stabilizer::limits() const {
   return correction_limits(width_, height_, settings_.max_shift,
                            settings_.max_angle, settings_.model);
-}
-
-Similarity Stabilizer::smooth_at(size_t i) const {
-  const auto [first, end] = scene_span(
-      first_waiting(), i, [this](size_t j) { return frames_[j].scene_cut; });
-  return gaussian_smooth_at(
-      end - first, i - first, weights_,
-      [this, first = first](size_t j) { return frames_[first + j].physics_path; });
-}
-
-Similarity Stabilizer::correction_at(size_t i) const {
-  return bound_correction(smooth_at(i) - frames_[i].measured_path, limits());
 }
 
 double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
@@ -168,9 +158,14 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   const double ceiling = crop_zoom(limits(), width_, height_);
   zoom_needs_.clear();
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
-  for (size_t i = position + 1; i < first_waiting(); ++i)
-    zoom_needs_.push_back(
-        needed_zoom(correction_at(i), width_, height_, ceiling));
+  // The frames ahead, from a copy of the first pass run on as far as the
+  // frames pushed go: provisional, their windows are not full yet.
+  SpringDamperPath physics = physics_;
+  for (size_t i = position + 1; i < frames_.size(); ++i) {
+    const Similarity c = bound_correction(
+        first_pass(physics, i) - frames_[i].measured_path, limits());
+    zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
+  }
   return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
 }
 

@@ -77,14 +77,15 @@ class Stabilizer {
 
  private:
   void trim_history();
-  void start_physics();
-  size_t first_waiting() const { return frames_.size() - startup_steps_.size(); }
-  // The Gaussian pass at frames_[i], over the frames of its own scene that
-  // have a first-pass path.
+  // The Gaussian pass at frames_[i]: the measured path averaged over the
+  // frames of its own scene in the window.
   Similarity smooth_at(size_t i) const;
-  // The bounded correction of frames_[i] from the frames there are: final
-  // for a frame whose window is full, provisional for the frames ahead.
-  Similarity correction_at(size_t i) const;
+  // What the first pass's guide follows at frames_[i]: the measured path a
+  // half window later (as far as the frames pushed and the scene go).
+  Similarity lead_at(size_t i) const;
+  // Advances `physics` to frames_[i] (restarting it at a cut) and returns
+  // the virtual camera there.
+  Similarity first_pass(SpringDamperPath& physics, size_t i) const;
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
 
@@ -97,9 +98,6 @@ class Stabilizer {
   FrameClock clock_;
   SpringDamperPath physics_;
   SceneCutDetector cuts_;
-  // Time steps of the last frames pushed, whose first pass waits for
-  // start_physics(): those of a stream's or a scene's first half window.
-  std::vector<double> startup_steps_;
   Similarity measured_path_;
   std::uint64_t next_index_ = 0;
   // Frames still in the window: up to radius_ already popped (the past half

@@ -58,6 +58,7 @@ struct FrameResult {
   Similarity smoothed_path;  // second pass: Gaussian over the first pass
   Similarity correction;     // applied to the frame (bounded)
   double zoom = 1.0;         // extra zoom applied by the border policy
+  double step_seconds = 0.0;  // time since the previous frame (frame clock)
   bool scene_cut = false;    // a new scene starts here: the path restarts
   double estimate_seconds = 0.0;  // wall time spent estimating this frame
   double smooth_seconds = 0.0;    // wall time of both smoothing passes

@@ -160,4 +160,35 @@ TEST(a_stream_shorter_than_half_a_window_still_starts_and_drains) {
   CHECK(out == 3);
 }
 
+TEST(the_guide_sees_a_pan_coming_through_the_window) {
+  // A pan of 20 px/s from frame 30.  The first pass's guide follows the path
+  // a half window ahead, so the virtual camera lags the pan less than the
+  // same spring whose guide follows the (Gaussian-smoothed) path itself.
+  const int frames = 90, start = 30;
+  std::vector<Similarity> motions(frames);
+  for (int i = start + 1; i < frames; ++i) motions[i].dx = 20.0 / 30.0;
+  StabilizerSettings s;
+  Stabilizer stab(160, 90, s, std::make_unique<ScriptedEstimator>(motions));
+  std::vector<FrameResult> out;
+  for (int i = 0; i < frames; ++i) {
+    stab.push(blank_input(), i / 30.0);
+    while (auto r = stab.pop()) out.push_back(*r);
+  }
+  while (auto r = stab.pop(true)) out.push_back(*r);
+  CHECK(out.size() == static_cast<size_t>(frames));
+  if (out.size() != static_cast<size_t>(frames)) return;
+
+  SpringDamperPath without_lead;
+  double worst_lag = 0.0, worst_lag_without = 0.0;
+  for (int i = 0; i < frames; ++i) {
+    const Similarity smoothed = out[i].smoothed_path;
+    const Similarity x = i == 0 ? (without_lead.start(smoothed, smoothed, smoothed), smoothed)
+                                : without_lead.advance(smoothed, 1.0 / 30.0, s.spring);
+    worst_lag = std::max(worst_lag, out[i].measured_path.dx - out[i].physics_path.dx);
+    worst_lag_without = std::max(worst_lag_without, out[i].measured_path.dx - x.dx);
+  }
+  CHECK(worst_lag_without > 5.0);  // the pan is a real test
+  CHECK_LT(worst_lag, 0.85 * worst_lag_without);
+}
+
 TEST_MAIN()
