@@ -26,9 +26,13 @@ void denoise_analysis(const cv::Mat& in, cv::Mat& out, Denoiser kind) {
     out = in;
     return;
   }
-  // `out` may still share `in`'s pixels from a kNone frame; the filters need
-  // their own buffer.
-  if (out.data == in.data) out.release();
+  // After a kNone frame `out` is a header over that frame's pixels: the
+  // caller's (in the element a video frame, unmapped and recycled since) or
+  // a buffer shared with `in`.  The filters reuse a destination of the right
+  // size and type, so they would write there: they get a buffer of their own
+  // unless `out` alone owns the one it has.
+  if (out.u == nullptr || out.u->refcount > 1 || out.data == in.data)
+    out.release();
   switch (kind) {
     case Denoiser::kMedian:
       cv::medianBlur(in, out, 3);

@@ -20,7 +20,8 @@ enum class Denoiser {
 double estimate_noise_sigma(const cv::Mat& gray);
 
 // Writes the denoised `in` to `out` (distinct buffers; kNone copies the
-// header only).
+// header only, and a later filter never writes into pixels `out` does not
+// own).
 void denoise_analysis(const cv::Mat& in, cv::Mat& out, Denoiser kind);
 
 }  // namespace stableflow

@@ -1,5 +1,6 @@
 // Motion estimation on a textured image moved by a known similarity.
 #include <cmath>
+#include <vector>
 
 #include "check.h"
 #include "stableflow/denoise.h"
@@ -162,6 +163,23 @@ TEST(every_denoiser_keeps_size_and_type) {
                      Denoiser::kBilateral, Denoiser::kNlMeans}) {
     denoise_analysis(in, out, d);
     CHECK(out.size() == in.size() && out.type() == in.type());
+  }
+}
+
+// With no denoising the output is a header over the input's pixels, which
+// in the element are a video frame's, unmapped and recycled after the call.
+// A later call with a filter must not write into them.
+TEST(a_denoiser_never_writes_into_a_previous_input) {
+  for (Denoiser d : {Denoiser::kMedian, Denoiser::kGaussian,
+                     Denoiser::kBilateral, Denoiser::kNlMeans}) {
+    std::vector<unsigned char> first_pixels(90 * 160, 7);
+    cv::Mat first(90, 160, CV_8U, first_pixels.data());  // not owned
+    cv::Mat second(90, 160, CV_8U), out;
+    cv::RNG(3).fill(second, cv::RNG::UNIFORM, 0, 256);
+    denoise_analysis(first, out, Denoiser::kNone);
+    denoise_analysis(second, out, d);
+    CHECK(out.data != first_pixels.data());
+    CHECK(cv::countNonZero(first != 7) == 0);
   }
 }
 
