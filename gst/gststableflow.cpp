@@ -31,6 +31,7 @@
 #include "gststableflow.h"
 
 #include <atomic>
+#include <exception>
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -136,9 +137,11 @@ struct _GstStableflow
   GstStableflowState *state;
 };
 
+/* At most 32766 pixels a side: OpenCV's warp (remap) asserts that every
+ * side is below SHRT_MAX. */
 #define VIDEO_CAPS \
   "video/x-raw, format = (string) " STABLEFLOW_VIDEO_FORMATS ", " \
-  "width = (int) [ 16, 32767 ], height = (int) [ 16, 32767 ], " \
+  "width = (int) [ 16, 32766 ], height = (int) [ 16, 32766 ], " \
   "framerate = (fraction) [ 0/1, MAX ], " \
   "interlace-mode = (string) progressive"
 
@@ -348,6 +351,26 @@ gst_stableflow_query (GstBaseTransform * trans, GstPadDirection direction,
       query);
 }
 
+/* ---- calls into the core ---- */
+
+/* OpenCV reports failures as C++ exceptions, which must not unwind through
+ * GStreamer's C frames (that aborts the whole application): every call into
+ * the core from a vfunc goes through here, and a failure becomes an element
+ * error. */
+template < typename F > static bool
+gst_stableflow_guarded (GstStableflow * self, const gchar * what, F && f)
+{
+  try {
+    f ();
+    return true;
+  }
+  catch (const std::exception & e) {
+    GST_ELEMENT_ERROR (self, STREAM, FAILED, ("Could not %s.", what),
+        ("%s", e.what ()));
+    return false;
+  }
+}
+
 /* ---- caps ---- */
 
 static gboolean
@@ -368,9 +391,14 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   /* Held frames were drained in sink_event before the new caps arrived. */
   st->drop_held ();
   st->current.reset ();
-  st->stabilizer = std::make_unique < stableflow::Stabilizer >
-      (GST_VIDEO_INFO_WIDTH (in_info), GST_VIDEO_INFO_HEIGHT (in_info),
-      gst_stableflow_snapshot (self));
+  st->stabilizer.reset ();
+  const stableflow::StabilizerSettings settings =
+      gst_stableflow_snapshot (self);
+  if (!gst_stableflow_guarded (self, "set up the stabilizer", [&] {
+        st->stabilizer = std::make_unique < stableflow::Stabilizer >
+            (GST_VIDEO_INFO_WIDTH (in_info), GST_VIDEO_INFO_HEIGHT (in_info),
+            settings);}))
+    return FALSE;
   st->seen_first_buffer = false;
   if (const auto duration = caps_frame_duration (in_info))
     st->stabilizer->set_nominal_frame_duration ((double) *duration / GST_SECOND);
@@ -414,7 +442,8 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
     return GST_FLOW_NOT_NEGOTIATED;
   }
 
-  st->stabilizer->update_settings (gst_stableflow_snapshot (self));
+  const stableflow::StabilizerSettings settings =
+      gst_stableflow_snapshot (self);
 
   std::optional < double >timestamp;
   if (GST_BUFFER_PTS_IS_VALID (buffer))
@@ -437,9 +466,15 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
     GST_WARNING_OBJECT (self, "could not map frame of %" G_GSIZE_FORMAT
         " bytes; passing it on unchanged", gst_buffer_get_size (buffer));
   }
-  st->stabilizer->push (input_plane, timestamp, discontinuous);
+  const bool pushed = gst_stableflow_guarded (self, "analyse a frame", [&] {
+        st->stabilizer->update_settings (settings);
+        st->stabilizer->push (input_plane, timestamp, discontinuous);});
   if (mapped)
     gst_video_frame_unmap (&frame);
+  if (!pushed) {
+    gst_buffer_unref (buffer);
+    return GST_FLOW_ERROR;
+  }
 
   st->held.push_back ({buffer, mapped});
   return GST_FLOW_OK;
@@ -527,7 +562,10 @@ gst_stableflow_generate_output (GstBaseTransform * trans, GstBuffer ** outbuf)
   *outbuf = NULL;
   if (!st->stabilizer || st->held.empty ())
     return GST_FLOW_OK;
-  std::optional < stableflow::FrameResult > result = st->stabilizer->pop ();
+  std::optional < stableflow::FrameResult > result;
+  if (!gst_stableflow_guarded (self, "smooth the camera path", [&] {
+        result = st->stabilizer->pop ();}))
+    return GST_FLOW_ERROR;
   if (!result)
     return GST_FLOW_OK;         /* the window is still filling */
   return gst_stableflow_render (self, *result, outbuf);
@@ -544,15 +582,16 @@ gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
   const cv::Size frame_size (GST_VIDEO_FRAME_WIDTH (in),
       GST_VIDEO_FRAME_HEIGHT (in));
 
-  for (guint p = 0; p < GST_VIDEO_FRAME_N_PLANES (in); ++p) {
-    const cv::Mat src = stableflow_gst::plane_view (in, p);
-    cv::Mat dst = stableflow_gst::plane_view (out, p);
-    const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction, r.zoom,
-        frame_size, src.size ());
-    stableflow::warp_plane (src, dst, m, mode,
-        stableflow_gst::black_fill (in->info.finfo, p));
-  }
-  return GST_FLOW_OK;
+  const bool warped = gst_stableflow_guarded (self, "warp a frame", [&] {
+        for (guint p = 0; p < GST_VIDEO_FRAME_N_PLANES (in); ++p) {
+          const cv::Mat src = stableflow_gst::plane_view (in, p);
+          cv::Mat dst = stableflow_gst::plane_view (out, p);
+          const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction,
+              r.zoom, frame_size, src.size ());
+          stableflow::warp_plane (src, dst, m, mode,
+              stableflow_gst::black_fill (in->info.finfo, p));}
+      });
+  return warped ? GST_FLOW_OK : GST_FLOW_ERROR;
 }
 
 /* Pushes every held frame downstream (end of stream, new caps, new
@@ -567,8 +606,12 @@ gst_stableflow_drain (GstStableflow * self)
     return GST_FLOW_OK;
   GST_DEBUG_OBJECT (self, "draining %zu frames", st->held.size ());
   while (!st->held.empty ()) {
-    std::optional < stableflow::FrameResult > result =
-        st->stabilizer->pop (true);
+    std::optional < stableflow::FrameResult > result;
+    if (!gst_stableflow_guarded (self, "smooth the camera path", [&] {
+          result = st->stabilizer->pop (true);})) {
+      ret = GST_FLOW_ERROR;
+      break;
+    }
     if (!result)
       break;
     GstBuffer *outbuf = NULL;

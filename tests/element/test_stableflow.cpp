@@ -508,6 +508,8 @@ GST_START_TEST (test_refuses_caps_it_cannot_take)
         "interlace-mode=interleaved",
     "video/x-raw,format=I420,width=8,height=8,framerate=30/1",
     "video/x-raw,format=I420,width=1,height=1,framerate=30/1",
+    "video/x-raw,format=GRAY8,width=32767,height=16,framerate=30/1",
+    "video/x-raw,format=GRAY8,width=16,height=32767,framerate=30/1",
     "video/x-raw(memory:GLMemory),format=RGBA,width=320,height=240",
   };
   for (const gchar * s:refused) {
@@ -521,6 +523,23 @@ GST_START_TEST (test_refuses_caps_it_cannot_take)
   gst_caps_unref (ok);
   gst_object_unref (sink);
   gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* The largest frames the caps allow are warped, not refused by OpenCV
+ * (whose warp asserts that each side is below 32767). */
+GST_START_TEST (test_widest_and_tallest_frames)
+{
+  const gint sizes[][2] = { {32766, 16}, {16, 32766} };
+  for (const auto & size:sizes) {
+    GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, size[0], size[1]);
+    GstHarness *h = harness_for (&info, "window=3 border=black");
+    push_shaken (h, &info, 6);
+    gst_harness_push_event (h, gst_event_new_eos ());
+    fail_unless_equals_int (gst_harness_buffers_in_queue (h), 6);
+    gst_harness_teardown (h);
+  }
 }
 
 GST_END_TEST;
@@ -683,6 +702,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_tiny_frames);
   tcase_add_test (tc, test_padded_strides);
   tcase_add_test (tc, test_refuses_caps_it_cannot_take);
+  tcase_add_test (tc, test_widest_and_tallest_frames);
   tcase_add_test (tc, test_property_changes_while_streaming);
   tcase_add_test (tc, test_window_is_fixed_while_playing);
   tcase_add_test (tc, test_per_frame_figures);
