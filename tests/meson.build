@@ -21,3 +21,57 @@ if debian_python.found()
     args : [files('eval/test_eval.py')],
     suite : 'tools', timeout : 300)
 endif
+
+# `meson test --setup sanitize` in a build configured with
+# -Db_sanitize=address,undefined (tests/run-sanitizers.sh does both).
+# The Python evaluation test is left out: it runs /usr/bin/python3, which is
+# not built with the sanitizers, on Debian's numpy and OpenCV, so it would
+# check none of our code while its interpreter's own allocations fail the
+# leak check.
+sanitizer_env = environment()
+sanitizer_env.set('ASAN_OPTIONS', ':'.join([
+  'detect_leaks=1',
+  'halt_on_error=1',
+  'detect_stack_use_after_return=1',
+  'check_initialization_order=1',
+  'strict_init_order=1',
+]))
+sanitizer_env.set('UBSAN_OPTIONS', 'halt_on_error=1:print_stacktrace=1')
+# GLib's slice allocator hands out objects from slabs it keeps reachable,
+# which would hide a leaked caps or structure from LeakSanitizer.
+sanitizer_env.set('G_SLICE', 'always-malloc')
+sanitizer_env.set('G_DEBUG', 'gc-friendly')
+# In check's fork mode every test case is a child process that inherits
+# the parent's thread registry, and LeakSanitizer then cannot vouch for
+# the pointers held by threads that do not exist in the child.
+sanitizer_env.set('CK_FORK', 'no')
+add_test_setup('sanitize', env : sanitizer_env, exclude_suites : ['tools'],
+  timeout_multiplier : 3)
+
+# `meson test --setup valgrind --suite element`: memcheck, with definite
+# and indirect leaks as errors. GStreamer does not ship a suppression file
+# in Debian; GLib's covers its type system and one-time allocations, ours
+# what is left of GStreamer's.
+valgrind = find_program('valgrind', required : false)
+if valgrind.found()
+  valgrind_env = environment()
+  # One process per test: valgrind does not follow check's forks.
+  valgrind_env.set('CK_FORK', 'no')
+  # Memory comes from malloc, so that memcheck sees every block.
+  valgrind_env.set('G_SLICE', 'always-malloc')
+  valgrind_env.set('G_DEBUG', 'gc-friendly')
+  add_test_setup('valgrind',
+    exe_wrapper : [valgrind,
+      '--tool=memcheck',
+      '--error-exitcode=1',
+      '--leak-check=full',
+      '--show-leak-kinds=definite,indirect',
+      '--errors-for-leak-kinds=definite,indirect',
+      '--num-callers=30',
+      '--suppressions=/usr/share/glib-2.0/valgrind/glib.supp',
+      '--suppressions=' + meson.current_source_dir() / 'valgrind' / 'system.supp',
+    ],
+    env : valgrind_env,
+    exclude_suites : ['tools'],
+    timeout_multiplier : 10)
+endif

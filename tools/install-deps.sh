@@ -11,6 +11,7 @@ packages=(
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
   libopencv-dev opencv-doc
   python3-numpy python3-opencv python3-matplotlib ffmpeg time
+  valgrind
 )
 
 missing=()
