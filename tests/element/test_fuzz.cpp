@@ -314,6 +314,7 @@ struct Totals
 {
   guint64 actions = 0, episodes = 0, pushed = 0, accepted = 0, out = 0,
       flushed = 0, refused_caps = 0, short_buffers = 0, messages = 0;
+  gint longest_run = 0;         /* the highest frame index in a meta */
 };
 
 /* One harness, one element, from NULL to teardown. */
@@ -324,6 +325,9 @@ public:
   {
     static const gint windows[] = { 1, 2, 3, 4, 5, 9, 15, 15, 31, 99 };
     window_ = rng_.pick (windows);
+    /* Half the episodes stream long runs of frames between events, so
+     * that the window fills and the steady state is reached. */
+    calm_ = rng_.chance (0.5);
     delay_ = (odd_window (window_) - 1) / 2;
     GstElement *element = gst_element_factory_make ("stableflow", NULL);
     fail_unless (element != NULL);
@@ -334,8 +338,8 @@ public:
       g_free (name);
       g_object_set (element, "stats-file", stats_file_, NULL);
     }
-    trace.add (strf ("episode: window=%d stats-file=%s", window_,
-            stats_file_ ? "yes" : "no"));
+    trace.add (strf ("episode: window=%d stats-file=%s%s", window_,
+            stats_file_ ? "yes" : "no", calm_ ? ", calm" : ""));
     for (guint i = rng_.below (4); i > 0; --i)
       change_property (element);
     h_ = gst_harness_new_with_element (element, "sink", "src");
@@ -410,6 +414,8 @@ public:
         change_property (h_->element);
       else
         check_latency ();
+    } else if (calm_ && rng_.chance (0.9)) {
+      push_buffer ();
     } else {
       if (r < 60)
         push_buffer ();
@@ -832,6 +838,10 @@ private:
         gdouble zoom = 0;
         FUZZ_CHECK (gst_structure_get_double (s, "zoom", &zoom) && zoom >= 1.0,
             "buffer %" G_GUINT64_FORMAT ": zoom %f", e.id, zoom);
+        gint index = -1;
+        FUZZ_CHECK (gst_structure_get_int (s, "frame", &index) && index >= 0,
+            "buffer %" G_GUINT64_FORMAT ": frame index %d", e.id, index);
+        totals_.longest_run = std::max (totals_.longest_run, index + 1);
         ++rendered_;
       } else {
         FUZZ_CHECK (meta == NULL, "buffer %" G_GUINT64_FORMAT
@@ -864,6 +874,7 @@ private:
   gint window_ = 15;
   gint delay_ = 7;
   gchar *stats_file_ = NULL;
+  bool calm_ = false;
   bool caps_sent_ = false;
   bool negotiated_ = false;
   bool segment_ = false;
@@ -920,9 +931,10 @@ GST_START_TEST (test_fuzz)
       "pushed, %" G_GUINT64_FORMAT " accepted (%" G_GUINT64_FORMAT
       " not whole frames), %" G_GUINT64_FORMAT " out, %" G_GUINT64_FORMAT
       " dropped by flushes, %" G_GUINT64_FORMAT " caps refused, %"
-      G_GUINT64_FORMAT " messages\n", totals.actions, totals.episodes, took,
-      totals.pushed, totals.accepted, totals.short_buffers, totals.out,
-      totals.flushed, totals.refused_caps, totals.messages);
+      G_GUINT64_FORMAT " messages, longest run %d frames\n", totals.actions,
+      totals.episodes, took, totals.pushed, totals.accepted,
+      totals.short_buffers, totals.out, totals.flushed, totals.refused_caps,
+      totals.messages, totals.longest_run);
   /* The run must have streamed, not only been refused. */
   fail_unless (totals.out > 0, "no buffer came out");
 }
