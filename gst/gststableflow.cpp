@@ -31,10 +31,10 @@
 #include "gststableflow.h"
 
 #include <atomic>
-#include <exception>
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <memory>
 #include <optional>
 
@@ -589,7 +589,8 @@ gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
           const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction,
               r.zoom, frame_size, src.size ());
           stableflow::warp_plane (src, dst, m, mode,
-              stableflow_gst::black_fill (in->info.finfo, p));}
+              stableflow_gst::black_fill (in->info.finfo, p));
+        }
       });
   return warped ? GST_FLOW_OK : GST_FLOW_ERROR;
 }
