@@ -584,8 +584,9 @@ private:
   {
     ensure_segment ();
     const guint64 id = next_id_++;
-    const gsize frame_size = negotiated_ || info_.finfo ?
-        GST_VIDEO_INFO_SIZE (&info_) : 0;
+    /* The frame size of the last caps taken (the element keeps them while
+     * newer ones are refused). */
+    const gsize frame_size = info_.finfo ? GST_VIDEO_INFO_SIZE (&info_) : 0;
     const GstClockTime nominal = info_.finfo ? caps_duration (info_) :
         GST_CLOCK_TIME_NONE;
 
