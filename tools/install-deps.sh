@@ -13,6 +13,7 @@ packages=(
   python3-gi gir1.2-gstreamer-1.0 gir1.2-gst-plugins-base-1.0 gstreamer1.0-x
   libopencv-dev opencv-doc
   python3-numpy python3-opencv python3-matplotlib ffmpeg time
+  valgrind
 )
 
 missing=()
