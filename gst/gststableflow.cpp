@@ -7,11 +7,12 @@
  *
  * Removes camera shake from video in real time.  The camera's motion is
  * measured between consecutive frames (corners tracked by pyramidal
- * Lucas-Kanade, outliers rejected by RANSAC), a virtual camera follows the
- * measured path on a critically damped spring (the first pass), a centred
- * Gaussian over `window` frames smooths that (the second pass), and each
- * frame is warped by the difference between the smoothed and the measured
- * path.  Output lags input by (window - 1) / 2 frames, which the element
+ * Lucas-Kanade, outliers rejected by RANSAC), a centred Gaussian over
+ * `window` frames smooths the measured path, a virtual camera follows that
+ * on a critically damped spring whose damper is guided by the path a half
+ * window ahead, and each frame is warped by the difference between the
+ * virtual camera and the measured path, with a zoom just large enough to
+ * hide the borders.  Output lags input by (window - 1) / 2 frames, which the element
  * reports in the LATENCY query; every input frame comes out once, in order,
  * with its own timestamps.
  *

@@ -54,8 +54,9 @@ struct FrameResult {
   std::uint64_t index = 0;   // 0-based frame number since the last reset
   MotionEstimate estimate;   // motion from the previous frame to this one
   Similarity measured_path;  // accumulated measured motion
-  Similarity physics_path;   // first pass: the spring-damper virtual camera
-  Similarity smoothed_path;  // second pass: Gaussian over the first pass
+  Similarity smoothed_path;  // the Gaussian of the measured path
+  Similarity physics_path;   // the spring-damper virtual camera over it:
+                             // the final path
   Similarity correction;     // applied to the frame (bounded)
   double zoom = 1.0;         // extra zoom applied by the border policy
   double step_seconds = 0.0;  // time since the previous frame (frame clock)
