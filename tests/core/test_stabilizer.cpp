@@ -41,6 +41,22 @@ AnalysisInput blank_input() {
   return {frame, PixelOrder::kGray};
 }
 
+// Every result of a 160x90 stream whose frames move by `motions`, pushed at
+// 30 fps, the drained ones included.
+std::vector<FrameResult> stabilize_scripted(std::vector<Similarity> motions,
+                                            const StabilizerSettings& s = {}) {
+  const size_t frames = motions.size();
+  Stabilizer stab(160, 90, s,
+                  std::make_unique<ScriptedEstimator>(std::move(motions)));
+  std::vector<FrameResult> out;
+  for (size_t i = 0; i < frames; ++i) {
+    stab.push(blank_input(), i / 30.0);
+    while (auto r = stab.pop()) out.push_back(*r);
+  }
+  while (auto r = stab.pop(true)) out.push_back(*r);
+  return out;
+}
+
 }  // namespace
 
 TEST(output_waits_for_half_a_window_then_one_per_frame) {
@@ -129,14 +145,7 @@ TEST(the_virtual_camera_starts_at_the_mean_of_the_first_frames) {
   // stays: starting on it would hold that offset and let it go only slowly.
   std::vector<Similarity> motions(60);
   motions[1] = Similarity{-10, 0, 0, 0};
-  StabilizerSettings s;
-  Stabilizer stab(160, 90, s, std::make_unique<ScriptedEstimator>(motions));
-  std::vector<FrameResult> out;
-  for (int i = 0; i < 60; ++i) {
-    stab.push(blank_input(), i / 30.0);
-    while (auto r = stab.pop()) out.push_back(*r);
-  }
-  while (auto r = stab.pop(true)) out.push_back(*r);
+  const std::vector<FrameResult> out = stabilize_scripted(motions);
   CHECK(out.size() == 60);
   // Gaussian weights over offsets 0..7 at sigma 6: frame 0 holds about a
   // sixth of them, so the start is about 10 / 6 px from the steady path.
@@ -167,14 +176,8 @@ TEST(the_guide_sees_a_pan_coming_through_the_window) {
   const int frames = 90, start = 30;
   std::vector<Similarity> motions(frames);
   for (int i = start + 1; i < frames; ++i) motions[i].dx = 20.0 / 30.0;
-  StabilizerSettings s;
-  Stabilizer stab(160, 90, s, std::make_unique<ScriptedEstimator>(motions));
-  std::vector<FrameResult> out;
-  for (int i = 0; i < frames; ++i) {
-    stab.push(blank_input(), i / 30.0);
-    while (auto r = stab.pop()) out.push_back(*r);
-  }
-  while (auto r = stab.pop(true)) out.push_back(*r);
+  const StabilizerSettings s;
+  const std::vector<FrameResult> out = stabilize_scripted(motions, s);
   CHECK(out.size() == static_cast<size_t>(frames));
   if (out.size() != static_cast<size_t>(frames)) return;
 

@@ -499,31 +499,37 @@ GST_START_TEST (test_padded_strides)
 
 GST_END_TEST;
 
-GST_START_TEST (test_refuses_caps_it_cannot_take)
+/* The sink pad refuses each of `refused` and takes `taken`. */
+static void
+check_caps_taken (const std::vector < const gchar * >&refused,
+    const gchar * taken)
 {
   GstHarness *h = gst_harness_new ("stableflow");
   GstPad *sink = gst_element_get_static_pad (h->element, "sink");
-  const gchar *refused[] = {
-    "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1",
-    "video/x-raw,format=I420,width=320,height=240,framerate=30/1,"
-        "interlace-mode=interleaved",
-    "video/x-raw,format=I420,width=8,height=8,framerate=30/1",
-    "video/x-raw,format=I420,width=1,height=1,framerate=30/1",
-    "video/x-raw,format=GRAY8,width=32767,height=16,framerate=30/1",
-    "video/x-raw,format=GRAY8,width=16,height=32767,framerate=30/1",
-    "video/x-raw(memory:GLMemory),format=RGBA,width=320,height=240",
-  };
   for (const gchar * s:refused) {
     GstCaps *caps = gst_caps_from_string (s);
     fail_if (gst_pad_query_accept_caps (sink, caps), "accepted %s", s);
     gst_caps_unref (caps);
   }
-  GstCaps *ok = gst_caps_from_string
-      ("video/x-raw,format=NV12,width=17,height=16,framerate=0/1");
-  fail_unless (gst_pad_query_accept_caps (sink, ok));
+  GstCaps *ok = gst_caps_from_string (taken);
+  fail_unless (gst_pad_query_accept_caps (sink, ok), "refused %s", taken);
   gst_caps_unref (ok);
   gst_object_unref (sink);
   gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_refuses_caps_it_cannot_take)
+{
+  check_caps_taken ({
+        "video/x-raw,format=GRAY16_LE,width=320,height=240,framerate=30/1",
+        "video/x-raw,format=I420,width=320,height=240,framerate=30/1,"
+            "interlace-mode=interleaved",
+        "video/x-raw,format=I420,width=8,height=8,framerate=30/1",
+        "video/x-raw,format=I420,width=1,height=1,framerate=30/1",
+        "video/x-raw,format=GRAY8,width=32767,height=16,framerate=30/1",
+        "video/x-raw,format=GRAY8,width=16,height=32767,framerate=30/1",
+        "video/x-raw(memory:GLMemory),format=RGBA,width=320,height=240",
+      }, "video/x-raw,format=NV12,width=17,height=16,framerate=0/1");
 }
 
 GST_END_TEST;
@@ -1108,23 +1114,10 @@ GST_END_TEST;
 
 GST_START_TEST (test_smallest_size_taken)
 {
-  GstHarness *h = gst_harness_new ("stableflow");
-  GstPad *sink = gst_element_get_static_pad (h->element, "sink");
-  const gchar *refused[] = {
-    "video/x-raw,format=I420,width=8,height=9,framerate=30/1",
-    "video/x-raw,format=I420,width=9,height=8,framerate=30/1",
-  };
-  for (const gchar * s:refused) {
-    GstCaps *caps = gst_caps_from_string (s);
-    fail_if (gst_pad_query_accept_caps (sink, caps), "accepted %s", s);
-    gst_caps_unref (caps);
-  }
-  GstCaps *ok = gst_caps_from_string
-      ("video/x-raw,format=I420,width=9,height=9,framerate=30/1");
-  fail_unless (gst_pad_query_accept_caps (sink, ok));
-  gst_caps_unref (ok);
-  gst_object_unref (sink);
-  gst_harness_teardown (h);
+  check_caps_taken ({
+        "video/x-raw,format=I420,width=8,height=9,framerate=30/1",
+        "video/x-raw,format=I420,width=9,height=8,framerate=30/1",
+      }, "video/x-raw,format=I420,width=9,height=9,framerate=30/1");
 }
 
 GST_END_TEST;
