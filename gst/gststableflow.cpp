@@ -248,8 +248,10 @@ gst_stableflow_damping_get_type (void)
           "Damper resists absolute motion (smoother, trails pans)",
         "rest"},
     {GST_STABLEFLOW_DAMPING_INTENT,
-          "Damper resists motion relative to a guide that follows the path "
-          "at the spring's own rate (smooth like rest, follows pans)",
+          "Damper resists motion relative to a guide that follows the "
+          "measured path half a window ahead, at the spring's own rate "
+          "(smooth like rest, follows pans; at 15 fps and below path does "
+          "better)",
         "intent"},
     {0, NULL, NULL},
   };
