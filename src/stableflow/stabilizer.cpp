@@ -103,7 +103,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = smooth_at(position);
-  r.physics_path = first_pass(physics_, position);
+  r.physics_path = first_pass(physics_, position, r.smoothed_path);
   r.correction = bound_correction(r.physics_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
   r.smooth_seconds = seconds_since(start);
@@ -122,20 +122,20 @@ Similarity Stabilizer::smooth_at(size_t i) const {
 }
 
 Similarity Stabilizer::lead_at(size_t i) const {
-  const auto [first, end] = scene_span(
-      frames_.size(), i, [this](size_t j) { return frames_[j].scene_cut; });
-  (void)first;
+  const size_t end = scene_span(frames_.size(), i, [this](size_t j) {
+                       return frames_[j].scene_cut;
+                     }).second;
   const size_t j = std::min(i + static_cast<size_t>(radius_), end - 1);
   return frames_[j].measured_path;
 }
 
-Similarity Stabilizer::first_pass(SpringDamperPath& physics, size_t i) const {
+Similarity Stabilizer::first_pass(SpringDamperPath& physics, size_t i,
+                                  const Similarity& target) const {
   // The spring pulls towards the Gaussian of the path and its guide follows
   // the path a half window ahead: the frames the Gaussian waits for anyway
   // let the guide see a pan coming instead of learning of it late.  A
   // stream or a scene starts at rest on its Gaussian (the mean of its first
   // frames), not on its first frame's shake.
-  const Similarity target = smooth_at(i);
   const Similarity lead = lead_at(i);
   if (!physics.started() || frames_[i].scene_cut) {
     physics.start(target, target, lead);
@@ -163,7 +163,8 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   SpringDamperPath physics = physics_;
   for (size_t i = position + 1; i < frames_.size(); ++i) {
     const Similarity c = bound_correction(
-        first_pass(physics, i) - frames_[i].measured_path, limits());
+        first_pass(physics, i, smooth_at(i)) - frames_[i].measured_path,
+        limits());
     zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
   }
   return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());

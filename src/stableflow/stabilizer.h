@@ -83,9 +83,10 @@ class Stabilizer {
   // What the first pass's guide follows at frames_[i]: the measured path a
   // half window later (as far as the frames pushed and the scene go).
   Similarity lead_at(size_t i) const;
-  // Advances `physics` to frames_[i] (restarting it at a cut) and returns
-  // the virtual camera there.
-  Similarity first_pass(SpringDamperPath& physics, size_t i) const;
+  // Advances `physics` to frames_[i], pulled towards `target` (the
+  // Gaussian there), restarting it at a cut; returns the virtual camera.
+  Similarity first_pass(SpringDamperPath& physics, size_t i,
+                        const Similarity& target) const;
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
 
