@@ -941,12 +941,12 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           GST_TYPE_STABLEFLOW_DAMPING, DEFAULT_DAMPING, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
-          "Frames in the Gaussian second pass (odd; an even value is rounded "
+          "Frames in the Gaussian pass (odd; an even value is rounded "
           "up). Output lags input by (window - 1) / 2 frames; 1 disables it",
           1, MAX_WINDOW, DEFAULT_WINDOW, ready));
   g_object_class_install_property (gobject_class, PROP_SIGMA,
       g_param_spec_double ("sigma", "Sigma",
-          "Standard deviation of the Gaussian second pass, in frames: larger "
+          "Standard deviation of the Gaussian pass, in frames: larger "
           "smooths more within the window", 0.1, 100.0, DEFAULT_SIGMA,
           playing));
   g_object_class_install_property (gobject_class, PROP_BORDER,

@@ -1,4 +1,4 @@
-// Second pass: a centred Gaussian low-pass over a window of frames.
+// The Gaussian pass: a centred low-pass over a window of frames.
 #pragma once
 
 #include <cstddef>

@@ -1,4 +1,4 @@
-// First pass: the virtual camera as a unit mass on a critically damped
+// The spring pass: the virtual camera as a unit mass on a critically damped
 // spring, pulled along by the measured camera path.
 #pragma once
 

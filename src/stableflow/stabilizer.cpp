@@ -158,7 +158,7 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   const double ceiling = crop_zoom(limits(), width_, height_);
   zoom_needs_.clear();
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
-  // The frames ahead, from a copy of the first pass run on as far as the
+  // The frames ahead, from a copy of the spring run on as far as the
   // frames pushed go: provisional, their windows are not full yet.
   SpringDamperPath physics = physics_;
   for (size_t i = position + 1; i < frames_.size(); ++i) {

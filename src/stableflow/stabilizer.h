@@ -80,7 +80,7 @@ class Stabilizer {
   // The Gaussian pass at frames_[i]: the measured path averaged over the
   // frames of its own scene in the window.
   Similarity smooth_at(size_t i) const;
-  // What the first pass's guide follows at frames_[i]: the measured path a
+  // What the spring's guide follows at frames_[i]: the measured path a
   // half window later (as far as the frames pushed and the scene go).
   Similarity lead_at(size_t i) const;
   // Advances `physics` to frames_[i], pulled towards `target` (the

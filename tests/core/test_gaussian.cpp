@@ -1,4 +1,4 @@
-// The second pass: a centred Gaussian, renormalised where the window is cut.
+// The Gaussian pass: centred, renormalised where the window is cut.
 #include "check.h"
 #include "stableflow/gaussian_window.h"
 

@@ -1,4 +1,4 @@
-// The first pass: a critically damped spring-damper integrated with RK4.
+// The spring pass: a critically damped spring-damper integrated with RK4.
 #include <algorithm>
 #include <cmath>
 #include <vector>

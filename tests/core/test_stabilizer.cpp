@@ -170,7 +170,7 @@ TEST(a_stream_shorter_than_half_a_window_still_starts_and_drains) {
 }
 
 TEST(the_guide_sees_a_pan_coming_through_the_window) {
-  // A pan of 20 px/s from frame 30.  The first pass's guide follows the path
+  // A pan of 20 px/s from frame 30.  The spring's guide follows the path
   // a half window ahead, so the virtual camera lags the pan less than the
   // same spring whose guide follows the (Gaussian-smoothed) path itself.
   const int frames = 90, start = 30;
