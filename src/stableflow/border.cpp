@@ -112,18 +112,18 @@ double needed_zoom(const Similarity& c, int width, int height,
 double AdaptiveZoom::next(const double* needs, size_t count) {
   if (count == 0) return zoom_;
   double rise = needs[0];
-  double farthest_need = needs[0];
+  double largest_need = needs[0];
   for (size_t j = 0; j < count; ++j) {
-    farthest_need = std::max(farthest_need, needs[j]);
+    largest_need = std::max(largest_need, needs[j]);
     // A straight line from here that reaches needs[j] j frames from now.
     if (needs[j] > zoom_)
       rise = std::max(rise, zoom_ + (needs[j] - zoom_) / (j + 1.0));
   }
-  if (farthest_need > zoom_) {
-    zoom_ = std::max(rise, needs[0]);
+  if (largest_need > zoom_) {
+    zoom_ = rise;
   } else {
     const double alpha = 1.0 - std::exp(-1.0 / std::max(release_frames_, 1.0));
-    zoom_ -= (zoom_ - farthest_need) * alpha;
+    zoom_ -= (zoom_ - largest_need) * alpha;
   }
   zoom_ = std::max(zoom_, 1.0);
   return zoom_;

@@ -155,7 +155,8 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   if (settings_.border != BorderMode::kZoom) return 1.0;
   // What this frame and each frame already pushed after it need, so that
   // the zoom can start rising before a large correction arrives.
-  const double ceiling = crop_zoom(limits(), width_, height_);
+  const CorrectionLimits bounds = limits();
+  const double ceiling = crop_zoom(bounds, width_, height_);
   zoom_needs_.clear();
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
   // The frames ahead, from a copy of the spring run on as far as the
@@ -164,7 +165,7 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   for (size_t i = position + 1; i < frames_.size(); ++i) {
     const Similarity c = bound_correction(
         first_pass(physics, i, smooth_at(i)) - frames_[i].measured_path,
-        limits());
+        bounds);
     zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
   }
   return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
