@@ -148,21 +148,49 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
   return result;
 }
 
+namespace {
+
+// OpenCV's INTER_AREA has a fast path only for an exact halving: at any other
+// ratio it runs a general kernel about ten times slower (1280 to 480 pixels
+// wide cost more than the whole motion estimate). So halve with INTER_AREA,
+// which averages (anti-aliasing and lowering noise), while the result stays
+// at least `width` wide, and cover the last factor, under 2, bilinearly: the
+// halvings have already removed what it would alias.
+const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
+                               AnalysisScratch& scratch) {
+  const cv::Mat* source = &plane;
+  for (int i = 0; source->cols >= 2 * width && source->rows >= 2; ++i) {
+    // An odd last column or row is dropped, so that pixel j of the half
+    // covers pixels 2j and 2j+1 exactly and the factor stays exactly 2.
+    const cv::Mat even =
+        (*source)(cv::Rect(0, 0, source->cols & ~1, source->rows & ~1));
+    cv::Mat& half = scratch.halves[i % 2];
+    cv::resize(even, half, cv::Size(even.cols / 2, even.rows / 2), 0, 0,
+               cv::INTER_AREA);
+    source = &half;
+  }
+  if (source->cols == width) return *source;
+  const double rest = static_cast<double>(source->cols) / width;
+  const int height =
+      std::max(1, static_cast<int>(std::lround(source->rows / rest)));
+  cv::resize(*source, scratch.resized, cv::Size(width, height), 0, 0,
+             cv::INTER_LINEAR);
+  return scratch.resized;
+}
+
+}  // namespace
+
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,
-                           int analysis_width, cv::Mat& scratch,
+                           int analysis_width, AnalysisScratch& scratch,
                            cv::Mat& gray) {
   double factor = 1.0;
   const cv::Mat* source = &plane;
   if (analysis_width > 0 && plane.cols > analysis_width) {
+    // The horizontal factor stands for both: rounding the height (and any
+    // odd column or row dropped) moves a point by under one analysis pixel
+    // across the whole frame.
     factor = static_cast<double>(plane.cols) / analysis_width;
-    const int height =
-        std::max(1, static_cast<int>(std::lround(plane.rows / factor)));
-    // INTER_AREA averages: it anti-aliases and lowers noise at the same time.
-    cv::resize(plane, scratch, cv::Size(analysis_width, height), 0, 0,
-               cv::INTER_AREA);
-    // The height is rounded, so the vertical factor differs slightly; use the
-    // horizontal one (the error is under half an analysis pixel over the frame).
-    source = &scratch;
+    source = &shrink_to_width(plane, analysis_width, scratch);
   }
   switch (order) {
     case PixelOrder::kGray:

@@ -66,9 +66,14 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
 // Turns one plane of a frame into the gray analysis image: downscaled to at
 // most analysis_width pixels wide (never upscaled), then converted to gray
 // if it has colour.  Returns the factor from analysis pixels to frame pixels.
+// The scratch images are kept by the caller so that no frame allocates.
 enum class PixelOrder { kGray, kRGB, kBGR, kRGBA, kBGRA };
+struct AnalysisScratch {
+  cv::Mat halves[2];
+  cv::Mat resized;
+};
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,
-                           int analysis_width, cv::Mat& scratch,
+                           int analysis_width, AnalysisScratch& scratch,
                            cv::Mat& gray);
 
 }  // namespace stableflow

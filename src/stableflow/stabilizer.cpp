@@ -71,7 +71,7 @@ void Stabilizer::push(const AnalysisInput& input,
   const auto start = std::chrono::steady_clock::now();
   const double factor =
       make_analysis_image(input.plane, input.order, settings_.analysis_width,
-                          resize_scratch_, gray_);
+                          analysis_scratch_, gray_);
   denoise_analysis(gray_, denoised_, settings_.denoise);
   if (discontinuous) estimator_->reset();
   r.estimate = estimator_->estimate(denoised_);

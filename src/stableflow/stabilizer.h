@@ -107,7 +107,8 @@ class Stabilizer {
   size_t popped_in_history_ = 0;
   AdaptiveZoom adaptive_zoom_;
   std::vector<double> zoom_needs_;
-  cv::Mat resize_scratch_, gray_, denoised_;
+  AnalysisScratch analysis_scratch_;
+  cv::Mat gray_, denoised_;
 };
 
 }  // namespace stableflow

@@ -102,7 +102,8 @@ TEST(tiny_and_changing_sizes_do_not_crash) {
 }
 
 TEST(analysis_image_is_downscaled_and_gray) {
-  cv::Mat rgb(720, 1280, CV_8UC3, cv::Scalar(10, 20, 30)), scratch, gray;
+  cv::Mat rgb(720, 1280, CV_8UC3, cv::Scalar(10, 20, 30)), gray;
+  AnalysisScratch scratch;
   const double f = make_analysis_image(rgb, PixelOrder::kRGB, 480, scratch, gray);
   CHECK_NEAR(f, 1280.0 / 480.0, 1e-12);
   CHECK(gray.cols == 480 && gray.rows == 270 && gray.channels() == 1);
@@ -110,6 +111,34 @@ TEST(analysis_image_is_downscaled_and_gray) {
   CHECK_NEAR(make_analysis_image(small, PixelOrder::kGray, 480, scratch, gray),
              1.0, 0);
   CHECK(gray.cols == 120);
+}
+
+// The analysis image is made by halvings and a last bilinear step; whatever
+// the frame size (odd ones drop a column or row), a shift measured on it and
+// scaled by the returned factor must be the shift in frame pixels: within a
+// tenth of an analysis pixel (2% of the shift), where the tracker's own bias
+// on this texture is under 1% and a wrong factor would be off by far more.
+TEST(analysis_image_keeps_the_frame_geometry) {
+  const cv::Mat scene = make_texture(cv::Size(2400, 1500), 11);
+  for (const cv::Size size : {cv::Size(640, 360), cv::Size(1280, 720),
+                              cv::Size(1281, 721), cv::Size(1920, 1080)}) {
+    Similarity b;
+    b.dx = 0.011 * size.width;  // about 5 analysis pixels at any size
+    b.dy = -0.007 * size.width;
+    cv::Mat f0, f1, gray;
+    render_view(scene, {}, size, f0);
+    render_view(scene, b, size, f1);
+    AnalysisScratch scratch;
+    LkMotionEstimator estimator;
+    double factor = make_analysis_image(f0, PixelOrder::kGray, 480, scratch, gray);
+    estimator.estimate(gray);
+    factor = make_analysis_image(f1, PixelOrder::kGray, 480, scratch, gray);
+    CHECK(gray.cols == 480);
+    const MotionEstimate e = estimator.estimate(gray);
+    CHECK(e.valid);
+    CHECK_NEAR(e.motion.dx * factor, b.dx, 0.1 * factor);
+    CHECK_NEAR(e.motion.dy * factor, b.dy, 0.1 * factor);
+  }
 }
 
 TEST(median_denoising_recovers_motion_under_salt_and_pepper) {
