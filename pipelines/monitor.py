@@ -12,7 +12,7 @@ Usage:
   pipelines/monitor.py [options] [INPUT]
 INPUT is rtsp://..., any other URI, a file, or "test" (the default): a
 shaken test pattern.  --no-display runs without a window, --seconds N stops
-after N seconds, --every N prints every Nth frame.  Properties for
+after N seconds of playing, --every N prints every Nth frame.  Properties for
 stableflow go after --set, e.g. --set window=9 k=1.0.
 """
 import argparse
@@ -112,6 +112,7 @@ class Monitor:
         self.loop = GLib.MainLoop()
         self.status = 0
         self.stopping = False
+        self.timing = False  # the --seconds timer is running
         self.build()
 
     def build(self):
@@ -198,6 +199,19 @@ class Monitor:
                 self.source_lost()
         elif msg.type == Gst.MessageType.LATENCY:
             self.pipeline.recalculate_latency()
+        elif (msg.type == Gst.MessageType.STATE_CHANGED
+              and msg.src == self.pipeline):
+            _, new, _ = msg.parse_state_changed()
+            if new == Gst.State.PLAYING:
+                self.start_clock()
+
+    def start_clock(self):
+        """--seconds counts from the first time the pipeline plays, not from
+        launch: starting (loading plugins, connecting to a camera) can take
+        seconds of its own on a loaded machine."""
+        if self.args.seconds and not self.timing:
+            self.timing = True
+            GLib.timeout_add(int(self.args.seconds * 1000), self.stop)
 
     def source_lost(self):
         if not self.live or self.stopping:
@@ -225,8 +239,6 @@ class Monitor:
         return GLib.SOURCE_REMOVE
 
     def run(self):
-        if self.args.seconds:
-            GLib.timeout_add(int(self.args.seconds * 1000), self.stop)
         GLib.unix_signal_add(GLib.PRIORITY_DEFAULT, signal.SIGINT, self.stop)
         if self.pipeline.set_state(Gst.State.PLAYING) == \
                 Gst.StateChangeReturn.FAILURE:
@@ -250,7 +262,7 @@ def main():
     parser.add_argument("--no-display", action="store_true",
                         help="no window (figures on the terminal only)")
     parser.add_argument("--seconds", type=float, default=0,
-                        help="stop after this long (default: run on)")
+                        help="stop after playing this long (default: run on)")
     parser.add_argument("--every", type=int, default=1,
                         help="print every Nth frame's figures")
     parser.add_argument("--set", nargs="+", metavar="PROPERTY=VALUE",

@@ -11,8 +11,10 @@ namespace stableflow {
 namespace {
 
 constexpr int kPyramidLevels = 3;
-// 15x15 at 3 levels follows up to about 60 analysis pixels a frame.
-const cv::Size kLkWindow(15, 15);
+// 11x11 at 3 levels follows up to about 40 analysis pixels a frame (a tenth
+// of the frame's width) and costs 40% less than 15x15, with the same
+// residual jitter on the synthetic clips (docs/benchmarks.md).
+const cv::Size kLkWindow(11, 11);
 // Corners are topped up when fewer than this share of max_features remain.
 constexpr double kReplenishShare = 0.6;
 

@@ -36,21 +36,30 @@ if gst_check_dep.found()
     # Bounds each of its waits and its whole run (60 s) itself.
     'test_rtsp' : [[gst_base_dep, gst_rtsp_server_dep], 'live', 120],
   }
+  # Tests whose check cases run as meson tests of their own (in parallel):
+  # the element test takes most of the valgrind run.
+  split_cases = {'test_stableflow' : ['formats', 'general']}
   foreach name, spec : element_tests
     exe = executable(name, name + '.cpp',
       dependencies : element_deps + spec[0])
-    env = environment()
-    # Each test sees the plugin from the build tree plus the system's
-    # plugins, with a registry of its own.
-    env.set('GST_PLUGIN_SYSTEM_PATH_1_0', '')
-    env.set('GST_PLUGIN_PATH_1_0', plugin_build_dir + ':' + system_plugin_path)
-    env.set('GST_REGISTRY_1_0', meson.current_build_dir() / name + '.registry')
-    env.set('GST_STATE_IGNORE_ELEMENTS', '')
-    env.set('CK_DEFAULT_TIMEOUT', '120')
-    if sanitized
-      env.set('GST_REGISTRY_FORK', 'no')
-    endif
-    test(name, exe, env : env, suite : spec[1], timeout : spec[2],
-      depends : gst_plugin)
+    foreach case : split_cases.get(name, [''])
+      env = environment()
+      # Each test sees the plugin from the build tree plus the system's
+      # plugins, with a registry of its own.
+      test_name = case == '' ? name : name + '-' + case
+      env.set('GST_PLUGIN_SYSTEM_PATH_1_0', '')
+      env.set('GST_PLUGIN_PATH_1_0', plugin_build_dir + ':' + system_plugin_path)
+      env.set('GST_REGISTRY_1_0', meson.current_build_dir() / test_name + '.registry')
+      env.set('GST_STATE_IGNORE_ELEMENTS', '')
+      env.set('CK_DEFAULT_TIMEOUT', '120')
+      if case != ''
+        env.set('CK_RUN_CASE', case)
+      endif
+      if sanitized
+        env.set('GST_REGISTRY_FORK', 'no')
+      endif
+      test(test_name, exe, env : env, suite : spec[1], timeout : spec[2],
+        depends : gst_plugin)
+    endforeach
   endforeach
 endif

@@ -1293,12 +1293,26 @@ GST_END_TEST;
 static Suite *
 stableflow_suite (void)
 {
+  /* Two cases, each a test of its own in meson (CK_RUN_CASE picks one), so
+   * that the slow runs (valgrind) use both cores. "formats": frame layouts,
+   * sizes and caps; "general": everything else. */
   Suite *s = suite_create ("stableflow");
+  TCase *formats = tcase_create ("formats");
+  suite_add_tcase (s, formats);
+  tcase_set_timeout (formats, 120);
+  tcase_add_test (formats, test_every_format_is_stabilized);
+  tcase_add_test (formats, test_tiny_frames);
+  tcase_add_test (formats, test_padded_strides);
+  tcase_add_test (formats, test_refuses_caps_it_cannot_take);
+  tcase_add_test (formats, test_widest_and_tallest_frames);
+  tcase_add_test (formats, test_resolution_and_format_change_mid_stream);
+  tcase_add_test (formats, test_odd_sizes_are_stabilized);
+  tcase_add_test (formats, test_smallest_size_taken);
+
   TCase *tc = tcase_create ("general");
   suite_add_tcase (s, tc);
   tcase_set_timeout (tc, 120);
   tcase_add_test (tc, test_shake_is_removed);
-  tcase_add_test (tc, test_every_format_is_stabilized);
   tcase_add_test (tc, test_nothing_out_until_window_fills);
   tcase_add_test (tc, test_window_one_adds_no_delay);
   tcase_add_test (tc, test_latency_is_half_the_window);
@@ -1306,10 +1320,6 @@ stableflow_suite (void)
   tcase_add_test (tc, test_eos_drains_a_stream_shorter_than_the_window);
   tcase_add_test (tc, test_flush_drops_held_frames_and_resets);
   tcase_add_test (tc, test_featureless_stream_passes_unchanged);
-  tcase_add_test (tc, test_tiny_frames);
-  tcase_add_test (tc, test_padded_strides);
-  tcase_add_test (tc, test_refuses_caps_it_cannot_take);
-  tcase_add_test (tc, test_widest_and_tallest_frames);
   tcase_add_test (tc, test_property_changes_while_streaming);
   tcase_add_test (tc, test_window_is_fixed_while_playing);
   tcase_add_test (tc, test_per_frame_figures);
@@ -1318,10 +1328,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_featureless_frames_keep_the_correction_continuous);
   tcase_add_test (tc,
       test_noise_frames_pass_and_the_scene_after_them_starts_afresh);
-  tcase_add_test (tc, test_resolution_and_format_change_mid_stream);
   tcase_add_test (tc, test_missing_irregular_and_backwards_timestamps);
-  tcase_add_test (tc, test_odd_sizes_are_stabilized);
-  tcase_add_test (tc, test_smallest_size_taken);
   tcase_add_test (tc, test_every_property_changes_while_streaming);
   tcase_add_test (tc, test_extreme_property_values_stay_finite);
   tcase_add_test (tc, test_out_of_range_values_are_refused);
