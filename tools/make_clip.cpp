@@ -7,7 +7,8 @@
 //   stableflow-make-clip OUT.avi TRUTH.csv [--option value ...]
 // Options: --width --height --fps --seconds --seed --shake (peak px)
 //          --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
-//          --scene image.jpg --object 0|1 --awgn --salt-pepper --blur
+//          --scene image.jpg --object 0|1 --object-side (share of the
+//          height) --awgn --salt-pepper --blur
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   clip.shake.low_hz = num("low-hz", 1);
   clip.shake.high_hz = num("high-hz", 12);
   clip.moving_object = num("object", 0) != 0;
+  clip.object_side = num("object-side", clip.object_side);
   clip.noise.awgn_sigma = num("awgn", 0);
   clip.noise.salt_pepper = num("salt-pepper", 0);
   clip.noise.blur_sigma = num("blur", 0);

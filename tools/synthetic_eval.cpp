@@ -4,6 +4,7 @@
 //   stableflow-synthetic-eval [--option value ...]
 // Clip: --width --height --fps --seconds --seed --shake (peak px)
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
+//       --object 0|1 --object-side (share of the height)
 // Stabilizer: --k --k-rotation --damping intent|path|rest --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|crop|black|replicate
 //       --model translation|rigid|similarity
@@ -56,6 +57,8 @@ int main(int argc, char** argv) {
   clip.shake.rotation = peak_deg / 3.0;
   clip.shake.low_hz = o.num("low-hz", 1);
   clip.shake.high_hz = o.num("high-hz", 12);
+  clip.moving_object = o.num("object", 0) != 0;
+  clip.object_side = o.num("object-side", clip.object_side);
 
   StabilizerSettings s;
   s.spring.k = o.num("k", s.spring.k);

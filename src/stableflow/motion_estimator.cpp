@@ -85,9 +85,7 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
       to_.push_back(tracked_[i]);
     }
     std::vector<unsigned char> mask;
-    result = fit_similarity(from_, to_, gray.size(), settings_.model,
-                            settings_.ransac_threshold, settings_.min_inliers,
-                            &mask);
+    result = fit_motion(from_, to_, gray.size(), settings_, &mask);
     // The inliers, where they landed, are the next frame's corners: they
     // follow the background, and tracking them saves a corner search.
     const cv::Rect inside(0, 0, gray.cols, gray.rows);
@@ -148,6 +146,20 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
   }
   result.valid = true;
   return result;
+}
+
+MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
+                          const std::vector<cv::Point2f>& to,
+                          const cv::Size& size,
+                          const LkEstimatorSettings& settings,
+                          std::vector<unsigned char>* inliers_out) {
+  const MotionEstimate tight =
+      fit_similarity(from, to, size, settings.model, settings.ransac_threshold,
+                     settings.min_inliers, inliers_out);
+  if (tight.valid || tight.features < settings.min_inliers) return tight;
+  return fit_similarity(from, to, size, settings.model,
+                        settings.loose_ransac_threshold, settings.min_inliers,
+                        inliers_out);
 }
 
 namespace {

@@ -25,7 +25,14 @@ struct LkEstimatorSettings {
   double quality = 0.01;      // corner quality relative to the best corner
   int min_inliers = 10;       // fewer RANSAC inliers: motion unknown
   double fb_max_error = 1.0;  // forward-backward disagreement allowed, px
-  double ransac_threshold = 1.5;  // reprojection error of an inlier, px
+  // Reprojection error of an inlier, analysis px. Tight, because a model
+  // halfway between the background and an object moving up to twice this
+  // a frame is within it of both groups, and RANSAC, which counts inliers,
+  // then prefers the average (1.5 let a slow object carry a fixed camera).
+  double ransac_threshold = 0.6;
+  // Tried when the tight fit finds too few inliers (noise or blur spreading
+  // the tracks): a motion that may average in an object beats none.
+  double loose_ransac_threshold = 1.5;
   MotionModel model = MotionModel::kRigid;
 };
 
@@ -57,6 +64,14 @@ class LkMotionEstimator final : public MotionEstimator {
 
 // Fits a similarity between point sets (centred on the frame) with RANSAC
 // and reduces it to the given motion model.  Exposed for tests and tools.
+// fit_similarity at the tight threshold, then at the loose one if the tight
+// fit found too few inliers.
+MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
+                          const std::vector<cv::Point2f>& to,
+                          const cv::Size& size,
+                          const LkEstimatorSettings& settings,
+                          std::vector<unsigned char>* inliers_out);
+
 MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
                               const std::vector<cv::Point2f>& to,
                               const cv::Size& size, MotionModel model,

@@ -85,8 +85,11 @@ SyntheticVideo::SyntheticVideo(const SyntheticClip& clip, cv::Mat scene)
     }
     scene_ = tiled(cv::Rect(0, 0, need.width, need.height)).clone();
   }
-  if (clip.moving_object)
-    object_ = make_texture(cv::Size(clip.height / 3, clip.height / 3), 23);
+  if (clip.moving_object) {
+    const int side = std::max(
+        1, static_cast<int>(std::lround(clip.height * clip.object_side)));
+    object_ = make_texture(cv::Size(side, side), 23);
+  }
 }
 
 Similarity SyntheticVideo::render(int i, cv::Mat& frame) const {

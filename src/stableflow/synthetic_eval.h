@@ -19,6 +19,7 @@ struct SyntheticClip {
   double pan_speed = 20.0;  // pixels a second
   ShakeSettings shake;
   bool moving_object = false;  // a textured square crossing the frame
+  double object_side = 1.0 / 3;  // its side, as a share of the frame height
   NoiseSettings noise;         // added to every frame after the shake
 };
 

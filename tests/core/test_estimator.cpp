@@ -74,6 +74,74 @@ TEST(translation_model_ignores_rotation) {
   CHECK_NEAR(e.motion.angle, 0.0, 0.0);
 }
 
+// A still background with a slow object across a third of the corners: any
+// model between the two motions is within a loose threshold of both groups,
+// so a loose fit averages them. The fit must keep to the larger group.
+TEST(a_slow_object_does_not_pull_the_background_motion) {
+  const cv::Size size(480, 270);
+  cv::RNG rng(5);
+  std::vector<cv::Point2f> from, to, background_from, background_to;
+  for (int i = 0; i < 150; ++i) {
+    const bool on_object = i % 3 == 0;
+    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
+    const cv::Point2f tracking_noise(static_cast<float>(rng.gaussian(0.1)),
+                                     static_cast<float>(rng.gaussian(0.1)));
+    const cv::Point2f q = p + tracking_noise +
+                          (on_object ? cv::Point2f(1.2f, 0.3f) : cv::Point2f());
+    from.push_back(p);
+    to.push_back(q);
+    if (!on_object) {
+      background_from.push_back(p);
+      background_to.push_back(q);
+    }
+  }
+  LkEstimatorSettings s;
+  std::vector<unsigned char> inliers;
+  const MotionEstimate e = fit_similarity(from, to, size, MotionModel::kRigid,
+                                          s.ransac_threshold, s.min_inliers,
+                                          &inliers);
+  // What the background alone gives (its tracking noise included).
+  const MotionEstimate b =
+      fit_similarity(background_from, background_to, size, MotionModel::kRigid,
+                     s.ransac_threshold, s.min_inliers, nullptr);
+  CHECK(e.valid && b.valid);
+  std::printf("  dx %.4f dy %.4f angle %.4f deg, %d inliers; background "
+              "alone %.4f %.4f %.4f\n", e.motion.dx, e.motion.dy,
+              e.motion.angle / kDeg, e.inliers, b.motion.dx, b.motion.dy,
+              b.motion.angle / kDeg);
+  CHECK_NEAR(e.motion.dx, b.motion.dx, 0.01);
+  CHECK_NEAR(e.motion.dy, b.motion.dy, 0.01);
+  CHECK_NEAR(e.motion.angle / kDeg, b.motion.angle / kDeg, 0.002);
+  int object_inliers = 0;
+  for (size_t i = 0; i < inliers.size(); i += 3) object_inliers += inliers[i] != 0;
+  CHECK(object_inliers <= 5);
+}
+
+// Tracks spread wider than the tight threshold (heavy noise, blur): the
+// loose fit still gives the motion rather than none.
+TEST(noisy_tracks_fall_back_to_the_loose_threshold) {
+  const cv::Size size(480, 270);
+  cv::RNG rng(9);
+  std::vector<cv::Point2f> from, to;
+  for (int i = 0; i < 25; ++i) {
+    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
+    const cv::Point2f noise(static_cast<float>(rng.gaussian(1.0)),
+                            static_cast<float>(rng.gaussian(1.0)));
+    from.push_back(p);
+    to.push_back(p + cv::Point2f(2.0f, -1.0f) + noise);
+  }
+  LkEstimatorSettings s;
+  const MotionEstimate tight = fit_similarity(
+      from, to, size, s.model, s.ransac_threshold, s.min_inliers, nullptr);
+  const MotionEstimate e = fit_motion(from, to, size, s, nullptr);
+  std::printf("  tight: %d inliers; fallback: %d inliers, dx %.3f dy %.3f\n",
+              tight.inliers, e.inliers, e.motion.dx, e.motion.dy);
+  CHECK(!tight.valid);
+  CHECK(e.valid);
+  CHECK_NEAR(e.motion.dx, 2.0, 0.4);
+  CHECK_NEAR(e.motion.dy, -1.0, 0.4);
+}
+
 TEST(featureless_and_noise_frames_give_unknown_motion) {
   LkMotionEstimator estimator;
   const cv::Mat flat(360, 640, CV_8U, cv::Scalar(90));

@@ -37,4 +37,40 @@ TEST(a_still_camera_gets_no_correction_to_speak_of) {
   CHECK_LT(r.drift_max_px, 0.1);
 }
 
+// A fixed camera watching an object the size of a quarter of the frame
+// (side 0.7 of the height) cross it: the output must not move.
+TEST(a_large_moving_object_adds_no_motion_to_a_fixed_camera) {
+  SyntheticClip clip;
+  clip.pan_speed = 0.0;
+  clip.shake.translation = 0.0;
+  clip.shake.rotation = 0.0;
+  clip.moving_object = true;
+  for (double side : {0.5, 0.7}) {
+    clip.object_side = side;
+    const SyntheticScore r = run_synthetic(clip, StabilizerSettings());
+    std::printf("  object side %.1f: jitter %.3f px, drift %.2f px\n", side,
+                r.jitter_out_px, r.drift_max_px);
+    CHECK(r.frames_out == r.frames_in);
+    CHECK_LT(r.jitter_out_px, 0.05);
+    CHECK_LT(r.drift_max_px, 0.3);
+  }
+}
+
+// The same object over a shaking camera: it costs no steadiness.
+TEST(a_large_moving_object_keeps_the_shake_removed) {
+  SyntheticClip still, with_object;
+  still.pan_speed = with_object.pan_speed = 0.0;
+  still.shake.translation = with_object.shake.translation = 15.0 / 3;
+  still.shake.rotation = with_object.shake.rotation = 1.5 / 3;
+  with_object.moving_object = true;
+  with_object.object_side = 0.5;
+  const SyntheticScore a = run_synthetic(still, StabilizerSettings());
+  const SyntheticScore b = run_synthetic(with_object, StabilizerSettings());
+  std::printf("  jitter %.3f px without the object, %.3f px with it\n",
+              a.jitter_out_px, b.jitter_out_px);
+  CHECK(b.frames_out == b.frames_in);
+  CHECK_LT(b.jitter_out_px, a.jitter_out_px + 0.05);
+  CHECK_LT(b.drift_max_px, a.drift_max_px + 0.5);
+}
+
 TEST_MAIN()
