@@ -49,7 +49,8 @@ def source_description(where):
     """The part of the pipeline up to decoded video, ending in an element
     named "decoded"."""
     if where == "test":
-        # A textured pattern (corners everywhere) with known shake.
+        # A pinwheel with known shake: a few dozen corners to track (its
+        # first frames can have fewer than the 10 inliers a motion needs).
         return ("videotestsrc is-live=true pattern=pinwheel ! "
                 "video/x-raw,width=640,height=360,framerate=30/1 ! "
                 "shake seed=7 translation=6 rotation=0.3 ! "

@@ -10,7 +10,9 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 MONITOR = os.path.join(HERE, "..", "..", "pipelines", "monitor.py")
 NUMBER = r"([-+]?\d+\.\d+)"
-# The running shake figures are "nan" until there is a pair of frames.
+# The running shake figures are "nan" until a frame's motion is known (a
+# pair of frames and enough RANSAC inliers: the test pattern's first frames
+# can have fewer than the 10 needed), then numbers to the end.
 SHAKE = r"(nan|\d+\.\d+)"
 LINE = re.compile(
     r"^frame +(\d+)  t +%s s  motion +%s +%s px  correction +%s +%s px +%s "
@@ -37,12 +39,18 @@ def main():
     # (stableflow's held frames come out at the end of stream).
     assert len(numbers) >= 0.75 * SECONDS * FPS, "%d frames" % len(numbers)
     assert numbers == list(range(len(numbers))), numbers
+    shake_known = False
     for m in frames:
         values = [float(v) for v in m.groups()]
-        if int(m.group(1)) == 0:
-            values = values[:-2]
-        assert all(math.isfinite(v) for v in values), m.group(0)
+        shake = values[-2:]
+        assert all(math.isfinite(v) for v in values[:-2]), m.group(0)
+        if shake_known:
+            assert all(math.isfinite(v) for v in shake), m.group(0)
+        shake_known = all(math.isfinite(v) for v in shake)
+        if not shake_known:
+            assert all(math.isnan(v) for v in shake), m.group(0)
         assert int(m.group(9)) <= int(m.group(10)), "more inliers than corners"
+    assert shake_known, "the running shake figures never became known"
     assert int(frames[-1].group(10)) > 20, "too few corners tracked"
     summary = SUMMARY.match(lines[-1])
     assert summary, "no summary: %r" % lines[-1]
