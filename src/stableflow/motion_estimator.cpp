@@ -106,6 +106,8 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
                               std::vector<unsigned char>* inliers_out) {
   MotionEstimate result;
   result.features = static_cast<int>(from.size());
+  // No mask left from an earlier fit (fit_motion's tight one) if this fails.
+  if (inliers_out) inliers_out->assign(from.size(), 0);
   if (from.size() < 3 || from.size() != to.size()) return result;
 
   // Centre the coordinates so that the fitted translation is the motion of
@@ -173,12 +175,14 @@ namespace {
 const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
                                AnalysisScratch& scratch) {
   const cv::Mat* source = &plane;
-  for (int i = 0; source->cols >= 2 * width && source->rows >= 2; ++i) {
+  constexpr int kMaxHalvings = sizeof(scratch.halves) / sizeof(scratch.halves[0]);
+  for (int i = 0; i < kMaxHalvings && source->cols >= 2 * width && source->rows >= 2;
+       ++i) {
     // An odd last column or row is dropped, so that pixel j of the half
     // covers pixels 2j and 2j+1 exactly and the factor stays exactly 2.
     const cv::Mat even =
         (*source)(cv::Rect(0, 0, source->cols & ~1, source->rows & ~1));
-    cv::Mat& half = scratch.halves[i % 2];
+    cv::Mat& half = scratch.halves[i];
     cv::resize(even, half, cv::Size(even.cols / 2, even.rows / 2), 0, 0,
                cv::INTER_AREA);
     source = &half;

@@ -62,8 +62,6 @@ class LkMotionEstimator final : public MotionEstimator {
   cv::Mat mask_;
 };
 
-// Fits a similarity between point sets (centred on the frame) with RANSAC
-// and reduces it to the given motion model.  Exposed for tests and tools.
 // fit_similarity at the tight threshold, then at the loose one if the tight
 // fit found too few inliers.
 MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
@@ -72,6 +70,8 @@ MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           const LkEstimatorSettings& settings,
                           std::vector<unsigned char>* inliers_out);
 
+// Fits a similarity between point sets (centred on the frame) with RANSAC
+// and reduces it to the given motion model.  Exposed for tests and tools.
 MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
                               const std::vector<cv::Point2f>& to,
                               const cv::Size& size, MotionModel model,
@@ -84,7 +84,9 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
 // The scratch images are kept by the caller so that no frame allocates.
 enum class PixelOrder { kGray, kRGB, kBGR, kRGBA, kBGRA };
 struct AnalysisScratch {
-  cv::Mat halves[2];
+  // One image a halving: sharing two between levels would reallocate one
+  // each frame once there are three levels (3840 wide and up).
+  cv::Mat halves[8];
   cv::Mat resized;
 };
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,

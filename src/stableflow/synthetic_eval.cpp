@@ -86,8 +86,10 @@ SyntheticVideo::SyntheticVideo(const SyntheticClip& clip, cv::Mat scene)
     scene_ = tiled(cv::Rect(0, 0, need.width, need.height)).clone();
   }
   if (clip.moving_object) {
-    const int side = std::max(
-        1, static_cast<int>(std::lround(clip.height * clip.object_side)));
+    // At most the scene's height (the frame's plus its margin).
+    const int side = std::clamp(
+        static_cast<int>(std::lround(clip.height * clip.object_side)), 1,
+        need.height);
     object_ = make_texture(cv::Size(side, side), 23);
   }
 }

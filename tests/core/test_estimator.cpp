@@ -120,15 +120,19 @@ TEST(a_slow_object_does_not_pull_the_background_motion) {
 // Tracks spread wider than the tight threshold (heavy noise, blur): the
 // loose fit still gives the motion rather than none.
 TEST(noisy_tracks_fall_back_to_the_loose_threshold) {
+  // Each track is off the true motion by exactly 1 px, in one of four
+  // directions: the tight fit finds no model within 0.6 px of 10 of them;
+  // at 1.5 px the true one is within reach of all 32 (RANSAC's two-point
+  // models are off it by up to a pixel, so it keeps fewer).
   const cv::Size size(480, 270);
+  const cv::Point2f motion(2.0f, -1.0f);
+  const cv::Point2f errors[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   cv::RNG rng(9);
   std::vector<cv::Point2f> from, to;
-  for (int i = 0; i < 25; ++i) {
+  for (int i = 0; i < 32; ++i) {
     const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
-    const cv::Point2f noise(static_cast<float>(rng.gaussian(1.0)),
-                            static_cast<float>(rng.gaussian(1.0)));
     from.push_back(p);
-    to.push_back(p + cv::Point2f(2.0f, -1.0f) + noise);
+    to.push_back(p + motion + errors[i % 4]);
   }
   LkEstimatorSettings s;
   const MotionEstimate tight = fit_similarity(

@@ -1334,6 +1334,13 @@ stableflow_suite (void)
   tcase_add_test (tc, test_out_of_range_values_are_refused);
   tcase_add_test (tc, test_still_camera_passes_unchanged);
   tcase_add_test (tc, test_default_zoom_covers_every_correction);
+
+  /* check runs no test, and passes, for a case name it does not know: a
+   * case renamed here but not in meson.build would go unseen. */
+  const gchar *run_case = g_getenv ("CK_RUN_CASE");
+  if (run_case != NULL && g_strcmp0 (run_case, "formats") != 0
+      && g_strcmp0 (run_case, "general") != 0)
+    g_error ("CK_RUN_CASE=%s: no such case", run_case);
   return s;
 }
 
