@@ -43,6 +43,9 @@ META = "StableflowFrameMeta"
 RECENT = 30
 # Seconds between attempts to restart a live source that went away.
 RETRY_SECONDS = 2
+# --seconds counts from PLAYING; a pipeline that never plays (a camera that
+# cannot be reached, retried) still stops this long after the --seconds.
+START_GRACE_SECONDS = 30
 
 
 def source_description(where):
@@ -214,6 +217,14 @@ class Monitor:
             self.timing = True
             GLib.timeout_add(int(self.args.seconds * 1000), self.stop)
 
+    def stop_if_never_played(self):
+        if not self.timing:
+            print("the pipeline never played: stopping", file=sys.stderr,
+                  flush=True)
+            self.status = 1
+            self.stop()
+        return GLib.SOURCE_REMOVE
+
     def source_lost(self):
         if not self.live or self.stopping:
             self.status = 1
@@ -245,6 +256,10 @@ class Monitor:
                 Gst.StateChangeReturn.FAILURE:
             print("could not start the pipeline", file=sys.stderr)
             return 1
+        if self.args.seconds:
+            GLib.timeout_add(
+                int((self.args.seconds + START_GRACE_SECONDS) * 1000),
+                self.stop_if_never_played)
         self.loop.run()
         self.pipeline.set_state(Gst.State.NULL)
         s = self.steadiness

@@ -158,10 +158,18 @@ MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
   const MotionEstimate tight =
       fit_similarity(from, to, size, settings.model, settings.ransac_threshold,
                      settings.min_inliers, inliers_out);
-  if (tight.valid || tight.features < settings.min_inliers) return tight;
-  return fit_similarity(from, to, size, settings.model,
-                        settings.loose_ransac_threshold, settings.min_inliers,
-                        inliers_out);
+  // A tight fit that keeps a small share of the tracks may have found a
+  // crisp object in front of a background whose tracks are noisy (blur,
+  // noise): the loose fit then finds the background's larger group.
+  const bool enough = tight.valid && tight.inliers * 3 >= tight.features;
+  if (enough || tight.features < settings.min_inliers) return tight;
+  std::vector<unsigned char> loose_mask;
+  const MotionEstimate loose = fit_similarity(
+      from, to, size, settings.model, settings.loose_ransac_threshold,
+      settings.min_inliers, &loose_mask);
+  if (tight.valid && loose.inliers <= tight.inliers) return tight;
+  if (inliers_out) inliers_out->swap(loose_mask);
+  return loose;
 }
 
 namespace {
@@ -170,8 +178,12 @@ namespace {
 // ratio it runs a general kernel about ten times slower (1280 to 480 pixels
 // wide cost more than the whole motion estimate). So halve with INTER_AREA,
 // which averages (anti-aliasing and lowering noise), while the result stays
-// at least `width` wide, and cover the last factor, under 2, bilinearly: the
-// halvings have already removed what it would alias.
+// at least `width` wide, and cover the last factor, under 2, bilinearly,
+// which aliases fine detail a little: measured, the same jitter on the
+// generated and real clips, at a tenth of INTER_AREA's cost there. A frame
+// under twice `width`, with no halving, takes INTER_AREA (under 1 ms at
+// 640 wide): bilinear straight from the frame lost most of the corners of
+// hard-edged scenes (a pinwheel at 640x360 kept 25-40 of over 100).
 const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
                                AnalysisScratch& scratch) {
   const cv::Mat* source = &plane;
@@ -191,8 +203,9 @@ const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
   const double rest = static_cast<double>(source->cols) / width;
   const int height =
       std::max(1, static_cast<int>(std::lround(source->rows / rest)));
+  const int interpolation = source == &plane ? cv::INTER_AREA : cv::INTER_LINEAR;
   cv::resize(*source, scratch.resized, cv::Size(width, height), 0, 0,
-             cv::INTER_LINEAR);
+             interpolation);
   return scratch.resized;
 }
 

@@ -30,8 +30,8 @@ struct LkEstimatorSettings {
   // a frame is within it of both groups, and RANSAC, which counts inliers,
   // then prefers the average (1.5 let a slow object carry a fixed camera).
   double ransac_threshold = 0.6;
-  // Tried when the tight fit finds too few inliers (noise or blur spreading
-  // the tracks): a motion that may average in an object beats none.
+  // Tried when the tight fit finds too few inliers, or under a third of the
+  // tracks (noise or blur spreading them): see fit_motion.
   double loose_ransac_threshold = 1.5;
   MotionModel model = MotionModel::kRigid;
 };
@@ -63,7 +63,8 @@ class LkMotionEstimator final : public MotionEstimator {
 };
 
 // fit_similarity at the tight threshold, then at the loose one if the tight
-// fit found too few inliers.
+// fit found too few inliers or kept under a third of the tracks (the loose
+// fit's answer is taken if it keeps more).
 MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           const std::vector<cv::Point2f>& to,
                           const cv::Size& size,

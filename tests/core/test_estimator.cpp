@@ -146,6 +146,34 @@ TEST(noisy_tracks_fall_back_to_the_loose_threshold) {
   CHECK_NEAR(e.motion.dy, -1.0, 0.4);
 }
 
+// A crisp object in front of a background whose tracks are spread by blur
+// or noise: the tight fit keeps the object (its tracks agree to a tenth of
+// a pixel), under a third of all; the loose fit keeps the background.
+TEST(a_crisp_object_does_not_win_over_a_noisy_background) {
+  const cv::Size size(480, 270);
+  cv::RNG rng(11);
+  std::vector<cv::Point2f> from, to;
+  for (int i = 0; i < 190; ++i) {
+    const bool on_object = i < 40;
+    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
+    const double sigma = on_object ? 0.05 : 0.9;
+    const cv::Point2f noise(static_cast<float>(rng.gaussian(sigma)),
+                            static_cast<float>(rng.gaussian(sigma)));
+    from.push_back(p);
+    to.push_back(p + noise + (on_object ? cv::Point2f(3.0f, 0.0f)
+                                        : cv::Point2f()));
+  }
+  LkEstimatorSettings s;
+  const MotionEstimate e = fit_motion(from, to, size, s, nullptr);
+  std::printf("  dx %.3f dy %.3f, %d of %d inliers\n", e.motion.dx,
+              e.motion.dy, e.inliers, e.features);
+  CHECK(e.valid);
+  // The background's 150 noisy tracks leave a few tenths of a pixel; the
+  // object is 3 px away.
+  CHECK_NEAR(e.motion.dx, 0.0, 0.5);
+  CHECK_NEAR(e.motion.dy, 0.0, 0.5);
+}
+
 TEST(featureless_and_noise_frames_give_unknown_motion) {
   LkMotionEstimator estimator;
   const cv::Mat flat(360, 640, CV_8U, cv::Scalar(90));
