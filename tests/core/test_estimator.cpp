@@ -28,6 +28,20 @@ MotionEstimate estimate_between(const Similarity& a, const Similarity& b,
   return estimator.estimate(f1);
 }
 
+// A track's start anywhere in a 480x270 analysis image, and a tracking
+// error with the given deviation per axis. Each draws y before x, the order
+// the tests' data were first drawn in, so that their margins stay as
+// measured.
+cv::Point2f random_point(cv::RNG& rng) {
+  const float y = rng.uniform(0.f, 270.f);
+  return {rng.uniform(0.f, 480.f), y};
+}
+
+cv::Point2f tracking_error(cv::RNG& rng, double sigma) {
+  const float y = static_cast<float>(rng.gaussian(sigma));
+  return {static_cast<float>(rng.gaussian(sigma)), y};
+}
+
 }  // namespace
 
 TEST(recovers_a_known_shift) {
@@ -83,10 +97,8 @@ TEST(a_slow_object_does_not_pull_the_background_motion) {
   std::vector<cv::Point2f> from, to, background_from, background_to;
   for (int i = 0; i < 150; ++i) {
     const bool on_object = i % 3 == 0;
-    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
-    const cv::Point2f tracking_noise(static_cast<float>(rng.gaussian(0.1)),
-                                     static_cast<float>(rng.gaussian(0.1)));
-    const cv::Point2f q = p + tracking_noise +
+    const cv::Point2f p = random_point(rng);
+    const cv::Point2f q = p + tracking_error(rng, 0.1) +
                           (on_object ? cv::Point2f(1.2f, 0.3f) : cv::Point2f());
     from.push_back(p);
     to.push_back(q);
@@ -130,7 +142,7 @@ TEST(noisy_tracks_fall_back_to_the_loose_threshold) {
   cv::RNG rng(9);
   std::vector<cv::Point2f> from, to;
   for (int i = 0; i < 32; ++i) {
-    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
+    const cv::Point2f p = random_point(rng);
     from.push_back(p);
     to.push_back(p + motion + errors[i % 4]);
   }
@@ -155,10 +167,8 @@ TEST(a_crisp_object_does_not_win_over_a_noisy_background) {
   std::vector<cv::Point2f> from, to;
   for (int i = 0; i < 190; ++i) {
     const bool on_object = i < 40;
-    const cv::Point2f p(rng.uniform(0.f, 480.f), rng.uniform(0.f, 270.f));
-    const double sigma = on_object ? 0.05 : 0.9;
-    const cv::Point2f noise(static_cast<float>(rng.gaussian(sigma)),
-                            static_cast<float>(rng.gaussian(sigma)));
+    const cv::Point2f p = random_point(rng);
+    const cv::Point2f noise = tracking_error(rng, on_object ? 0.05 : 0.9);
     from.push_back(p);
     to.push_back(p + noise + (on_object ? cv::Point2f(3.0f, 0.0f)
                                         : cv::Point2f()));

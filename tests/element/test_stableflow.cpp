@@ -1338,8 +1338,7 @@ stableflow_suite (void)
   /* check runs no test, and passes, for a case name it does not know: a
    * case renamed here but not in meson.build would go unseen. */
   const gchar *run_case = g_getenv ("CK_RUN_CASE");
-  if (run_case != NULL && g_strcmp0 (run_case, "formats") != 0
-      && g_strcmp0 (run_case, "general") != 0)
+  if (run_case != NULL && !suite_tcase (s, run_case))
     g_error ("CK_RUN_CASE=%s: no such case", run_case);
   return s;
 }
