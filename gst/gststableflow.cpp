@@ -10,7 +10,8 @@
  * Lucas-Kanade, outliers rejected by RANSAC), a centred Gaussian over
  * `window` frames smooths the measured path, a virtual camera follows that
  * on a critically damped spring whose damper is guided by the path a half
- * window ahead, and each frame is warped by the difference between the
+ * window ahead (handing over to a stiffer spring, `k-follow`, while it lags
+ * behind a pan by more than the shake), and each frame is warped by the difference between the
  * virtual camera and the measured path, with a zoom just large enough to
  * hide the borders.  Output lags input by (window - 1) / 2 frames, which the element
  * reports in the LATENCY query; every input frame comes out once, in order,
@@ -52,6 +53,7 @@ enum
   PROP_0,
   PROP_K,
   PROP_K_ROTATION,
+  PROP_K_FOLLOW,
   PROP_DAMPING,
   PROP_WINDOW,
   PROP_SIGMA,
@@ -96,6 +98,7 @@ anchor_from_damping (GstStableflowDamping damping)
 static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_K kDefaults.spring.k
 #define DEFAULT_K_ROTATION kDefaults.spring.k_rotation
+#define DEFAULT_K_FOLLOW kDefaults.spring.k_follow
 #define DEFAULT_DAMPING damping_from_anchor (kDefaults.spring.anchor)
 #define DEFAULT_WINDOW kDefaults.window
 #define DEFAULT_SIGMA kDefaults.sigma
@@ -147,6 +150,7 @@ struct _GstStableflow
   /* properties, under the object lock */
   gdouble k;
   gdouble k_rotation;
+  gdouble k_follow;
   GstStableflowDamping damping;
   gint window;
   gdouble sigma;
@@ -297,6 +301,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   GST_OBJECT_LOCK (self);
   s.spring.k = self->k;
   s.spring.k_rotation = self->k_rotation;
+  s.spring.k_follow = self->k_follow;
   s.spring.anchor = anchor_from_damping (self->damping);
   s.window = odd_window (self->window);
   s.sigma = self->sigma;
@@ -786,6 +791,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_K_ROTATION:
       self->k_rotation = g_value_get_double (value);
       break;
+    case PROP_K_FOLLOW:
+      self->k_follow = g_value_get_double (value);
+      break;
     case PROP_DAMPING:
       self->damping = (GstStableflowDamping) g_value_get_enum (value);
       break;
@@ -851,6 +859,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_K_ROTATION:
       g_value_set_double (value, self->k_rotation);
+      break;
+    case PROP_K_FOLLOW:
+      g_value_set_double (value, self->k_follow);
       break;
     case PROP_DAMPING:
       g_value_set_enum (value, self->damping);
@@ -935,6 +946,15 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "Stiffness of the rotational spring, in 1/s^2: larger follows "
           "camera rotation more closely, smaller smooths it more", MIN_K,
           stableflow::kMaxSpringConstant, DEFAULT_K_ROTATION, playing));
+  g_object_class_install_property (gobject_class, PROP_K_FOLLOW,
+      g_param_spec_double ("k-follow", "Follower spring constant",
+          "Stiffness, in 1/s^2, of a second spring the output hands over to "
+          "on an axis while the first lags behind an intended motion (a pan "
+          "starting or stopping) by more than the shake: pans are followed "
+          "closer and stop without a slow catch-up, a merely shaken camera "
+          "keeps the first spring's smoothing. At most k (and k-rotation): "
+          "off, the output is the first spring alone", 0.0,
+          stableflow::kMaxSpringConstant, DEFAULT_K_FOLLOW, playing));
   g_object_class_install_property (gobject_class, PROP_DAMPING,
       g_param_spec_enum ("damping", "Damping",
           "What the critically damped damper (c = 2 sqrt(k)) resists",
@@ -1031,6 +1051,7 @@ gst_stableflow_init (GstStableflow * self)
 {
   self->k = DEFAULT_K;
   self->k_rotation = DEFAULT_K_ROTATION;
+  self->k_follow = DEFAULT_K_FOLLOW;
   self->damping = DEFAULT_DAMPING;
   self->window = DEFAULT_WINDOW;
   self->sigma = DEFAULT_SIGMA;

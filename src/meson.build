@@ -11,6 +11,7 @@ core_sources = files(
   'stableflow/stabilizer.cpp',
   'stableflow/synthetic_eval.cpp',
   'stableflow/synthetic_scene.cpp',
+  'stableflow/virtual_camera.cpp',
   'stableflow/warper.cpp',
 )
 

@@ -6,6 +6,7 @@ core_tests = [
   'test_stabilizer',
   'test_synthetic',
   'test_scene_cut',
+  'test_virtual_camera',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

@@ -5,7 +5,7 @@
 // Clip: --width --height --fps --seconds --seed --shake (peak px)
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
 //       --object 0|1 --object-side (share of the height)
-// Stabilizer: --k --k-rotation --damping intent|path|rest --window --sigma
+// Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|crop|black|replicate
 //       --model translation|rigid|similarity
 #include <cstdio>
@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   StabilizerSettings s;
   s.spring.k = o.num("k", s.spring.k);
   s.spring.k_rotation = o.num("k-rotation", s.spring.k_rotation);
+  s.spring.k_follow = o.num("k-follow", s.spring.k_follow);
   const std::string damping = o.str("damping", "intent");
   s.spring.anchor = damping == "rest"   ? DamperAnchor::kRest
                      : damping == "path" ? DamperAnchor::kPath

@@ -58,6 +58,9 @@ struct SpringSettings {
   double k = 1.9;           // translation and scale, 1/s^2
   double k_rotation = 1.9;  // rotation, 1/s^2
   DamperAnchor anchor = DamperAnchor::kIntent;
+  // The follower the output moves over to while the spring lags behind an
+  // intended motion (virtual_camera.h), 1/s^2; at most k: none.
+  double k_follow = 6.0;
 };
 
 // The four axes of a Similarity path together.

@@ -53,7 +53,7 @@ void Stabilizer::reset() {
   estimator_->reset();
   cuts_.reset();
   clock_.reset();
-  physics_ = SpringDamperPath();
+  camera_ = VirtualCamera();
   measured_path_ = Similarity();
   next_index_ = 0;
   frames_.clear();
@@ -103,7 +103,8 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = smooth_at(position);
-  r.physics_path = first_pass(physics_, position, r.smoothed_path);
+  r.physics_path = first_pass(camera_, position, r.smoothed_path,
+                              ahead < static_cast<size_t>(radius_));
   r.correction = bound_correction(r.physics_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
   r.smooth_seconds = seconds_since(start);
@@ -129,20 +130,24 @@ Similarity Stabilizer::lead_at(size_t i) const {
   return frames_[j].measured_path;
 }
 
-Similarity Stabilizer::first_pass(SpringDamperPath& physics, size_t i,
-                                  const Similarity& target) const {
+Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
+                                  const Similarity& target,
+                                  bool draining) const {
   // The spring pulls towards the Gaussian of the path and its guide follows
   // the path a half window ahead: the frames the Gaussian waits for anyway
   // let the guide see a pan coming instead of learning of it late.  A
   // stream or a scene starts at rest on its Gaussian (the mean of its first
   // frames), not on its first frame's shake.
   const Similarity lead = lead_at(i);
-  if (!physics.started() || frames_[i].scene_cut) {
-    physics.start(target, target, lead);
+  if (!camera.started() || frames_[i].scene_cut) {
+    camera.start(target, target, lead);
     return target;
   }
-  return physics.advance(target, lead, frames_[i].step_seconds,
-                         settings_.spring);
+  // At the end of a stream the Gaussian's window is cut and its path keeps
+  // more of the shake, which the follower would take for a motion: the
+  // last frames keep the follower's share where it was.
+  return camera.advance(target, lead, frames_[i].measured_path,
+                        frames_[i].step_seconds, settings_.spring, draining);
 }
 
 CorrectionLimits Stabilizer::limits() const {
@@ -161,10 +166,10 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
   // The frames ahead, from a copy of the spring run on as far as the
   // frames pushed go: provisional, their windows are not full yet.
-  SpringDamperPath physics = physics_;
+  VirtualCamera camera = camera_;
   for (size_t i = position + 1; i < frames_.size(); ++i) {
     const Similarity c = bound_correction(
-        first_pass(physics, i, smooth_at(i)) - frames_[i].measured_path,
+        first_pass(camera, i, smooth_at(i)) - frames_[i].measured_path,
         bounds);
     zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
   }

@@ -16,6 +16,7 @@
 #include "scene_cut.h"
 #include "spring_damper.h"
 #include "types.h"
+#include "virtual_camera.h"
 
 namespace stableflow {
 
@@ -83,10 +84,12 @@ class Stabilizer {
   // What the spring's guide follows at frames_[i]: the measured path a
   // half window later (as far as the frames pushed and the scene go).
   Similarity lead_at(size_t i) const;
-  // Advances `physics` to frames_[i], pulled towards `target` (the
+  // Advances `camera` to frames_[i], pulled towards `target` (the
   // Gaussian there), restarting it at a cut; returns the virtual camera.
-  Similarity first_pass(SpringDamperPath& physics, size_t i,
-                        const Similarity& target) const;
+  // `draining`: the window ahead of frames_[i] is cut by the end of the
+  // stream.
+  Similarity first_pass(VirtualCamera& camera, size_t i,
+                        const Similarity& target, bool draining = false) const;
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
 
@@ -97,7 +100,7 @@ class Stabilizer {
   std::unique_ptr<MotionEstimator> estimator_;
   LkEstimatorSettings estimator_settings_;
   FrameClock clock_;
-  SpringDamperPath physics_;
+  VirtualCamera camera_;
   SceneCutDetector cuts_;
   Similarity measured_path_;
   std::uint64_t next_index_ = 0;

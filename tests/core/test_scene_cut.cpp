@@ -62,13 +62,13 @@ std::vector<FrameResult> stabilize(int count,
 
 double magnitude(const Similarity& c) { return std::hypot(c.dx, c.dy); }
 
-// Scene A, whose camera steps 12 px sideways just before the cut (so that
+// Scene A, whose camera steps 18 px sideways just before the cut (so that
 // the correction there is large), then scene B with a shake of its own.
 constexpr int kCut = 45;
 cv::Mat spliced(int i) {
   if (i >= kCut) return view(scene_b(), shake(21, i));
   Similarity camera = shake(9, i);
-  camera.dx += 4.0 * std::clamp(i - 40, 0, 3);
+  camera.dx += 6.0 * std::clamp(i - 40, 0, 3);
   return view(scene_a(), camera);
 }
 

@@ -25,6 +25,33 @@ TEST(hand_shake_over_a_slow_pan_loses_three_quarters_of_its_jitter) {
   }
 }
 
+// The follower (k-follow) against the smoothing spring alone, on the same
+// clips: a pan followed closer at 20 and 60 px/s, and a merely shaken still
+// camera left as it was.
+TEST(the_follower_keeps_pans_close_and_leaves_a_still_camera_alone) {
+  SyntheticClip clip;
+  clip.shake.translation = 15.0 / 3;
+  clip.shake.rotation = 1.5 / 3;
+  StabilizerSettings alone;
+  alone.spring.k_follow = 0.0;
+  for (double speed : {0.0, 20.0, 60.0}) {
+    clip.pan_speed = speed;
+    const SyntheticScore with = run_synthetic(clip, StabilizerSettings());
+    const SyntheticScore without = run_synthetic(clip, alone);
+    std::printf("  %2.0f px/s: jitter %.3f px (%.3f alone), drift %.2f px "
+                "(%.2f)\n", speed, with.jitter_out_px, without.jitter_out_px,
+                with.drift_max_px, without.drift_max_px);
+    CHECK(with.frames_out == with.frames_in);
+    if (speed == 0.0) {
+      CHECK_LT(with.jitter_out_px, without.jitter_out_px * 1.03);
+      CHECK_LT(with.drift_max_px, without.drift_max_px + 0.1);
+    } else {
+      CHECK_LT(with.drift_max_px, 0.5 * without.drift_max_px);
+    }
+    if (speed == 60.0) CHECK_LT(with.jitter_out_px, without.jitter_out_px);
+  }
+}
+
 TEST(a_still_camera_gets_no_correction_to_speak_of) {
   SyntheticClip clip;
   clip.pan_speed = 0.0;

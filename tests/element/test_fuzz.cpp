@@ -703,7 +703,8 @@ private:
 
   void change_property (GstElement * element)
   {
-    static const gchar *const names[] = { "k", "k-rotation", "damping",
+    static const gchar *const names[] = { "k", "k-rotation", "k-follow",
+      "damping",
       "sigma", "border", "max-shift", "max-angle", "analysis-width",
       "max-features", "motion-model", "denoise", "post-messages"
     };
@@ -712,6 +713,9 @@ private:
     const std::string n = name;
     if (n == "k" || n == "k-rotation")
       value = strf ("%g", rng_.chance (0.3) ? rng_.one < double > ({0.01, 1000.0}) : std::exp (rng_.uniform (std::log (0.01),
+                  std::log (1000.0))));
+    else if (n == "k-follow")
+      value = strf ("%g", rng_.chance (0.3) ? rng_.one < double > ({0.0, 1000.0}) : std::exp (rng_.uniform (std::log (0.01),
                   std::log (1000.0))));
     else if (n == "damping")
       value = rng_.chance (0.5) ? "path" : "rest";

@@ -1141,6 +1141,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
   /* Two threads a property, setting two values: it keeps flipping. */
   const gchar *flips[][3] = {
     {"k-rotation", "0.01", "1000"},
+    {"k-follow", "0", "1000"},
     {"damping", "path", "rest"},
     {"border", "black", "replicate"},
     {"border", "crop", "black"},
