@@ -67,6 +67,25 @@ double SpringDamperAxis::advance(double path_before, double path,
   return x_;
 }
 
+void SpringDamperAxis::pull_towards(const SpringDamperAxis& other,
+                                    double weight) {
+  x_ += weight * (other.x_ - x_);
+  v_ += weight * (other.v_ - v_);
+  guide_ += weight * (other.guide_ - guide_);
+}
+
+Similarity SpringDamperPath::position() const {
+  return {x_.position(), y_.position(), angle_.position(), scale_.position()};
+}
+
+void SpringDamperPath::pull_towards(const SpringDamperPath& other,
+                                    const Similarity& w) {
+  x_.pull_towards(other.x_, w.dx);
+  y_.pull_towards(other.y_, w.dy);
+  angle_.pull_towards(other.angle_, w.angle);
+  scale_.pull_towards(other.scale_, w.log_scale);
+}
+
 void SpringDamperPath::reset(const Similarity& start) {
   x_.reset(start.dx);
   y_.reset(start.dy);

@@ -42,6 +42,9 @@ class SpringDamperAxis {
                  double lead, double dt, double k, DamperAnchor anchor);
   double position() const { return x_; }
   double velocity() const { return v_; }
+  // Moves the whole state (position, velocity, guide) the share `weight`
+  // of the way to `other`'s.
+  void pull_towards(const SpringDamperAxis& other, double weight);
 
   // Substeps used for a step of dt at spring constant k: enough that
   // sqrt(k) * h stays small, where RK4's error is far below 1e-4 of the
@@ -55,12 +58,14 @@ class SpringDamperAxis {
 };
 
 struct SpringSettings {
-  double k = 1.9;           // translation and scale, 1/s^2
-  double k_rotation = 1.9;  // rotation, 1/s^2
+  // Softer than the thesis' 1.9: the follower takes the pans, so the
+  // smoothing spring only has shake to smooth (docs/algorithm.md).
+  double k = 0.7;           // translation and scale, 1/s^2
+  double k_rotation = 0.7;  // rotation, 1/s^2
   DamperAnchor anchor = DamperAnchor::kIntent;
   // The follower the output moves over to while the spring lags behind an
   // intended motion (virtual_camera.h), 1/s^2; at most k: none.
-  double k_follow = 6.0;
+  double k_follow = 8.0;
 };
 
 // The four axes of a Similarity path together.
@@ -79,6 +84,10 @@ class SpringDamperPath {
   Similarity advance(const Similarity& path, const Similarity& lead,
                      double dt, const SpringSettings& settings);
   bool started() const { return started_; }
+  Similarity position() const;
+  // Each axis' state the share given by `weights` (same fields) of the way
+  // to `other`'s.
+  void pull_towards(const SpringDamperPath& other, const Similarity& weights);
 
  private:
   SpringDamperAxis x_, y_, angle_, scale_;

@@ -104,10 +104,12 @@ Similarity VirtualCamera::advance(const Similarity& path,
     return x;
   }
   if (!hold_weights) update_weights(x, y);
-  return {x.dx + weights_.dx * (y.dx - x.dx),
-          x.dy + weights_.dy * (y.dy - x.dy),
-          x.angle + weights_.angle * (y.angle - x.angle),
-          x.log_scale + weights_.log_scale * (y.log_scale - x.log_scale)};
+  // The smoothing spring itself is pulled onto the follower, velocity and
+  // guide too, rather than only the output blended: left alone it would
+  // still be catching up long after a pan stopped, the output on the
+  // follower (and its shake) all that time.
+  smooth_.pull_towards(follow_, weights_);
+  return smooth_.position();
 }
 
 void VirtualCamera::update_weights(const Similarity& x, const Similarity& y) {

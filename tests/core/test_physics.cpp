@@ -165,4 +165,26 @@ TEST(intent_rejects_shake_like_rest_and_better_than_path) {
   }
 }
 
+TEST(pull_towards_moves_the_whole_state_by_the_share_given) {
+  SpringDamperAxis a, b;
+  a.reset(0.0);
+  b.reset(10.0);
+  // Give b a velocity and a guide of its own.
+  for (int i = 0; i < 5; ++i) b.advance(10.0 + i, 11.0 + i, 1 / 30.0, 1.9,
+                                        DamperAnchor::kIntent);
+  SpringDamperAxis unmoved = a;
+  unmoved.pull_towards(b, 0.0);
+  CHECK(unmoved.position() == a.position() && unmoved.velocity() == 0.0);
+  SpringDamperAxis half = a;
+  half.pull_towards(b, 0.5);
+  CHECK_NEAR(half.position(), 0.5 * b.position(), 1e-12);
+  CHECK_NEAR(half.velocity(), 0.5 * b.velocity(), 1e-12);
+  SpringDamperAxis whole = a;
+  whole.pull_towards(b, 1.0);
+  // The same state: both go on identically.
+  const double x = whole.advance(15.0, 16.0, 1 / 30.0, 1.9, DamperAnchor::kIntent);
+  const double y = b.advance(15.0, 16.0, 1 / 30.0, 1.9, DamperAnchor::kIntent);
+  CHECK_NEAR(x, y, 1e-12);
+}
+
 TEST_MAIN()

@@ -25,23 +25,31 @@ TEST(hand_shake_over_a_slow_pan_loses_three_quarters_of_its_jitter) {
   }
 }
 
-// The follower (k-follow) against the smoothing spring alone, on the same
-// clips: a pan followed closer at 20 and 60 px/s, and a merely shaken still
-// camera left as it was.
-TEST(the_follower_keeps_pans_close_and_leaves_a_still_camera_alone) {
+// The follower (k-follow) on the same clips as the smoothing spring alone:
+// at the thesis' k, a pan followed closer at 20 and 60 px/s and a merely
+// shaken still camera left as it was; at the defaults (a softer spring,
+// which the follower lets smooth more), everything steadier than the
+// thesis' k alone and pans followed closer.
+SyntheticScore score_at(double pan_speed, double k, double k_follow) {
   SyntheticClip clip;
   clip.shake.translation = 15.0 / 3;
   clip.shake.rotation = 1.5 / 3;
-  StabilizerSettings alone;
-  alone.spring.k_follow = 0.0;
+  clip.pan_speed = pan_speed;
+  StabilizerSettings s;
+  if (k > 0) s.spring.k = s.spring.k_rotation = k;
+  if (k_follow >= 0) s.spring.k_follow = k_follow;
+  const SyntheticScore r = run_synthetic(clip, s);
+  CHECK(r.frames_out == r.frames_in);
+  return r;
+}
+
+TEST(the_follower_keeps_pans_close_and_leaves_a_still_camera_alone) {
   for (double speed : {0.0, 20.0, 60.0}) {
-    clip.pan_speed = speed;
-    const SyntheticScore with = run_synthetic(clip, StabilizerSettings());
-    const SyntheticScore without = run_synthetic(clip, alone);
-    std::printf("  %2.0f px/s: jitter %.3f px (%.3f alone), drift %.2f px "
-                "(%.2f)\n", speed, with.jitter_out_px, without.jitter_out_px,
-                with.drift_max_px, without.drift_max_px);
-    CHECK(with.frames_out == with.frames_in);
+    const SyntheticScore with = score_at(speed, 1.9, -1);
+    const SyntheticScore without = score_at(speed, 1.9, 0.0);
+    std::printf("  k 1.9, %2.0f px/s: jitter %.3f px (%.3f alone), drift "
+                "%.2f px (%.2f)\n", speed, with.jitter_out_px,
+                without.jitter_out_px, with.drift_max_px, without.drift_max_px);
     if (speed == 0.0) {
       CHECK_LT(with.jitter_out_px, without.jitter_out_px * 1.03);
       CHECK_LT(with.drift_max_px, without.drift_max_px + 0.1);
@@ -49,6 +57,19 @@ TEST(the_follower_keeps_pans_close_and_leaves_a_still_camera_alone) {
       CHECK_LT(with.drift_max_px, 0.5 * without.drift_max_px);
     }
     if (speed == 60.0) CHECK_LT(with.jitter_out_px, without.jitter_out_px);
+  }
+}
+
+TEST(the_defaults_are_steadier_than_the_thesis_spring_alone) {
+  for (double speed : {0.0, 20.0, 60.0}) {
+    const SyntheticScore now = score_at(speed, -1, -1);
+    const SyntheticScore thesis_k = score_at(speed, 1.9, 0.0);
+    std::printf("  defaults, %2.0f px/s: jitter %.3f px (%.3f at k 1.9 alone), "
+                "drift %.2f px (%.2f)\n", speed, now.jitter_out_px,
+                thesis_k.jitter_out_px, now.drift_max_px,
+                thesis_k.drift_max_px);
+    CHECK_LT(now.jitter_out_px, thesis_k.jitter_out_px);
+    if (speed > 0.0) CHECK_LT(now.drift_max_px, 0.5 * thesis_k.drift_max_px);
   }
 }
 
