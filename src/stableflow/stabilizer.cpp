@@ -146,8 +146,12 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
   // At the end of a stream the Gaussian's window is cut and its path keeps
   // more of the shake, which the follower would take for a motion: the
   // last frames keep the follower's share where it was.
+  // Without a window there is nothing ahead to tell a pan from shake by,
+  // and the follower only adds its own shake: off.
+  SpringSettings spring = settings_.spring;
+  if (radius_ == 0) spring.k_follow = 0.0;
   return camera.advance(target, lead, frames_[i].measured_path,
-                        frames_[i].step_seconds, settings_.spring, draining);
+                        frames_[i].step_seconds, spring, draining);
 }
 
 CorrectionLimits Stabilizer::limits() const {

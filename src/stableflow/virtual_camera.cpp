@@ -12,8 +12,8 @@ namespace {
 // hand shake their difference stays under it); measured in
 // tools/filter-study: a lower start passes more of the follower's shake on
 // a still camera, a higher one lets the pan's lag build up first.
-constexpr double kFollowStart = 0.2;
-constexpr double kFollowFull = 0.6;
+constexpr double kFollowStart = 0.3;
+constexpr double kFollowFull = 0.9;
 
 // A stream or a scene starts with both springs at rest on a guess (the mean
 // of its first frames), which the follower corrects within a second: not an
@@ -97,7 +97,12 @@ Similarity VirtualCamera::advance(const Similarity& path,
   // finds it where it would be instead of at a stale start.
   const Similarity y =
       follow_.advance(path, lead, dt, follower_settings(settings));
-  shake_.add(measured - path, dt);
+  // The shake: the measured path's motion about the follower, whose lag on
+  // a pan is small (about the smoothing spring, the level would grow with
+  // the very lag it must reveal).  Unlike the Gaussian's residual it holds
+  // the slower part of the shake too, whatever the frame rate, which is
+  // what sets the two springs apart.
+  shake_.add(measured - y, dt);
   if (dt > 0.0) seconds_ += dt;
   if (!has_follower(settings)) {
     weights_ = Similarity();

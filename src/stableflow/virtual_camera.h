@@ -8,13 +8,12 @@
 namespace stableflow {
 
 // How large the shake is on each axis: the running RMS of the measured path
-// about its Gaussian (what the Gaussian pass takes out), over the last
-// seconds.  An intended motion hardly shows in it: the centred Gaussian
-// follows a steady pan exactly.
+// about the follower, over the last seconds.  An intended motion hardly
+// shows in it: the follower keeps close to a pan.
 class ShakeLevel {
  public:
   void reset() { *this = ShakeLevel(); }
-  // `residual` = measured path - its Gaussian at one frame, `dt` seconds
+  // `residual` = measured path - the follower at one frame, `dt` seconds
   // after the previous one.
   void add(const Similarity& residual, double dt);
   // The RMS per axis; zero before the first frame.
@@ -28,8 +27,8 @@ class ShakeLevel {
 };
 
 // Per axis, how far the output moves from the smoothing spring `smooth` to
-// the follower `follow`: 0 while they are within 0.2 shake RMS of each other
-// (both just smoothing the same shake differently), 1 beyond 0.6 (the
+// the follower `follow`: 0 while they are within 0.3 shake RMS of each other
+// (both just smoothing the same shake differently), 1 beyond 0.9 (the
 // smoothing spring has fallen behind an intended motion), a smooth step in
 // between so that the output's velocity does not jump.
 double follow_weight(double smooth, double follow, double shake_rms);

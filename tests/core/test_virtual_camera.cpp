@@ -107,16 +107,16 @@ TEST(shake_level_is_the_rms_of_the_residual_from_the_first_frame) {
   CHECK(level.rms().dx > 3.8 && level.rms().dx < 4.0);
 }
 
-TEST(follow_weight_is_a_smooth_step_between_0_2_and_0_6_of_the_shake) {
+TEST(follow_weight_is_a_smooth_step_between_0_3_and_0_9_of_the_shake) {
   CHECK(follow_weight(0.0, 0.0, 0.0) == 0.0);
-  CHECK(follow_weight(10.0, 10.19, 1.0) == 0.0);
-  CHECK(follow_weight(10.0, 9.81, 1.0) == 0.0);
-  CHECK_NEAR(follow_weight(0.0, 0.4, 1.0), 0.5, 1e-12);
-  CHECK_NEAR(follow_weight(0.0, -0.8, 2.0), 0.5, 1e-12);
-  CHECK(follow_weight(0.0, 0.61, 1.0) == 1.0);
+  CHECK(follow_weight(10.0, 10.29, 1.0) == 0.0);
+  CHECK(follow_weight(10.0, 9.71, 1.0) == 0.0);
+  CHECK_NEAR(follow_weight(0.0, 0.6, 1.0), 0.5, 1e-12);
+  CHECK_NEAR(follow_weight(0.0, -1.2, 2.0), 0.5, 1e-12);
+  CHECK(follow_weight(0.0, 0.91, 1.0) == 1.0);
   CHECK(follow_weight(0.0, 1e-3, 0.0) == 1.0);  // no shake: any gap is motion
   double last = 0.0;
-  for (double gap = 0.0; gap < 0.7; gap += 0.01) {
+  for (double gap = 0.0; gap < 1.0; gap += 0.01) {
     const double w = follow_weight(0.0, gap, 1.0);
     CHECK(w >= last);
     CHECK_LT(w - last, 0.04);  // continuous: small steps, no jump
@@ -174,23 +174,33 @@ TEST(a_pan_is_followed_and_its_stop_has_no_rubber_band) {
 }
 
 TEST(the_follower_waits_for_the_first_seconds_after_a_start) {
-  // A pan from the first frame: during the first 2/3 s the output is the
-  // smoothing spring's, whatever the gap.
-  VirtualCamera camera;
+  // A fast pan from the first frame, shaken: during the first 2/3 s the
+  // output is the smoothing spring's, whatever the gap; by 3 s it has
+  // caught up far closer than the spring alone.
   const SpringSettings s;
   const Similarity zero;
-  camera.start(zero, zero, zero);
-  for (int i = 1; i < 60; ++i) {
-    const Similarity p{100.0 * i / kFps, 0, 0, 0};
-    camera.advance(p, p, p, 1 / kFps, s);
-    if (i < 20) CHECK(camera.weights().dx == 0.0);
+  VirtualCamera with, without;
+  with.start(zero, zero, zero);
+  without.start(zero, zero, zero);
+  Similarity a, b;
+  for (int i = 1; i <= 90; ++i) {
+    const double t = i / kFps;
+    const Similarity target{100.0 * t, 0, 0, 0};
+    const Similarity measured{100.0 * t + shake(t), 0, 0, 0};
+    a = with.advance(target, target, measured, 1 / kFps, s);
+    b = without.advance(target, target, measured, 1 / kFps, without_follower());
+    if (i < 20) CHECK(with.weights().dx == 0.0);
+    if (i < 20) CHECK(a.dx == b.dx);
   }
-  CHECK(camera.weights().dx > 0.9);
+  const double lag_with = 300.0 - a.dx, lag_without = 300.0 - b.dx;
+  std::printf("  lag 3 s into a 100 px/s pan: %.1f px (%.1f alone)\n",
+              lag_with, lag_without);
+  CHECK_LT(lag_with, 0.5 * lag_without);
   // Held weights stay as they were.
-  const double held = camera.weights().dx;
+  const double held = with.weights().dx;
   const Similarity p{0, 0, 0, 0};
-  camera.advance(p, p, p, 1 / kFps, s, true);
-  CHECK(camera.weights().dx == held);
+  with.advance(p, p, p, 1 / kFps, s, true);
+  CHECK(with.weights().dx == held);
 }
 
 TEST_MAIN()
