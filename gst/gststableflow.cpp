@@ -952,8 +952,9 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "on an axis while the first lags behind an intended motion (a pan "
           "starting or stopping) by more than the shake: pans are followed "
           "closer and stop without a slow catch-up, a merely shaken camera "
-          "keeps the first spring's smoothing. At most k (and k-rotation): "
-          "off, the output is the first spring alone", 0.0,
+          "keeps the first spring's smoothing. At most k: off for x, y and "
+          "scale; at most k-rotation: off for rotation; always off with "
+          "window=1 (nothing ahead to tell a pan by)", 0.0,
           stableflow::kMaxSpringConstant, DEFAULT_K_FOLLOW, playing));
   g_object_class_install_property (gobject_class, PROP_DAMPING,
       g_param_spec_enum ("damping", "Damping",

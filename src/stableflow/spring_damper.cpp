@@ -69,6 +69,9 @@ double SpringDamperAxis::advance(double path_before, double path,
 
 void SpringDamperAxis::pull_towards(const SpringDamperAxis& other,
                                     double weight) {
+  // Nothing to do at 0 (and a broken other state must not leak in as
+  // 0 * NaN).
+  if (!(weight > 0.0)) return;
   x_ += weight * (other.x_ - x_);
   v_ += weight * (other.v_ - v_);
   guide_ += weight * (other.guide_ - guide_);

@@ -103,8 +103,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
   r.smoothed_path = smooth_at(position);
-  r.physics_path = first_pass(camera_, position, r.smoothed_path,
-                              ahead < static_cast<size_t>(radius_));
+  r.physics_path = first_pass(camera_, position, r.smoothed_path);
   r.correction = bound_correction(r.physics_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
   r.smooth_seconds = seconds_since(start);
@@ -131,8 +130,7 @@ Similarity Stabilizer::lead_at(size_t i) const {
 }
 
 Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
-                                  const Similarity& target,
-                                  bool draining) const {
+                                  const Similarity& target) const {
   // The spring pulls towards the Gaussian of the path and its guide follows
   // the path a half window ahead: the frames the Gaussian waits for anyway
   // let the guide see a pan coming instead of learning of it late.  A
@@ -143,15 +141,20 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
     camera.start(target, target, lead);
     return target;
   }
-  // At the end of a stream the Gaussian's window is cut and its path keeps
-  // more of the shake, which the follower would take for a motion: the
-  // last frames keep the follower's share where it was.
+  // Where the Gaussian's window is cut short (the end of the stream, the
+  // frames before a cut, the provisional frames the zoom looks at) its
+  // path keeps more of the shake, which the follower would take for a
+  // motion: those frames keep the follower's share where it was.
+  const size_t scene_end = scene_span(frames_.size(), i, [this](size_t j) {
+                             return frames_[j].scene_cut;
+                           }).second;
+  const bool window_cut = scene_end - 1 - i < static_cast<size_t>(radius_);
   // Without a window there is nothing ahead to tell a pan from shake by,
   // and the follower only adds its own shake: off.
   SpringSettings spring = settings_.spring;
   if (radius_ == 0) spring.k_follow = 0.0;
   return camera.advance(target, lead, frames_[i].measured_path,
-                        frames_[i].step_seconds, spring, draining);
+                        frames_[i].step_seconds, spring, window_cut);
 }
 
 CorrectionLimits Stabilizer::limits() const {

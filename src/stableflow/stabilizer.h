@@ -86,10 +86,8 @@ class Stabilizer {
   Similarity lead_at(size_t i) const;
   // Advances `camera` to frames_[i], pulled towards `target` (the
   // Gaussian there), restarting it at a cut; returns the virtual camera.
-  // `draining`: the window ahead of frames_[i] is cut by the end of the
-  // stream.
   Similarity first_pass(VirtualCamera& camera, size_t i,
-                        const Similarity& target, bool draining = false) const;
+                        const Similarity& target) const;
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
 

@@ -18,8 +18,9 @@ constexpr double kFollowFull = 0.9;
 // A stream or a scene starts with both springs at rest on a guess (the mean
 // of its first frames), which the follower corrects within a second: not an
 // intended motion, and the shake level is not known yet either.  The
-// follower is let in between these times after the start, in seconds (on a
-// still hand-held camera it raised the residual jitter by a third without).
+// follower is let in between these times after the start, in seconds
+// (without, a still hand-held camera kept 0.448 px of jitter instead of
+// 0.310, docs/algorithm.md).
 constexpr double kFollowAllowedFrom = 2.0 / 3.0;
 constexpr double kFollowAllowedFully = 2.0;
 
@@ -64,18 +65,21 @@ Similarity ShakeLevel::rms() const {
 double follow_weight(double smooth, double follow, double shake_rms) {
   const double ratio =
       std::fabs(follow - smooth) / std::max(shake_rms, kTinyShake);
+  if (!std::isfinite(ratio)) return 0.0;  // a broken path is not a pan
   return smooth_step(kFollowStart, kFollowFull, ratio);
 }
 
 SpringSettings follower_settings(const SpringSettings& s) {
   SpringSettings f = s;
+  if (!has_follower(s)) return f;
   f.k = std::max(s.k_follow, s.k);
   f.k_rotation = std::max(s.k_follow, s.k_rotation);
   return f;
 }
 
 bool has_follower(const SpringSettings& s) {
-  return s.k_follow > s.k || s.k_follow > s.k_rotation;
+  return std::isfinite(s.k_follow) &&
+         (s.k_follow > s.k || s.k_follow > s.k_rotation);
 }
 
 void VirtualCamera::start(const Similarity& position, const Similarity& path,
@@ -93,8 +97,16 @@ Similarity VirtualCamera::advance(const Similarity& path,
                                   const SpringSettings& settings,
                                   bool hold_weights) {
   const Similarity x = smooth_.advance(path, lead, dt, settings);
-  // The follower runs even while off, so that turning it on while playing
-  // finds it where it would be instead of at a stale start.
+  if (!(dt > 0.0)) return x;  // the springs held: nothing else moves either
+  seconds_ += dt;
+  if (!has_follower(settings)) {
+    // Off, the follower shadows the smoothing spring, so that turning it on
+    // while playing starts from no gap instead of one left from before.
+    follow_ = smooth_;
+    shake_.add(measured - x, dt);
+    weights_ = Similarity();
+    return x;
+  }
   const Similarity y =
       follow_.advance(path, lead, dt, follower_settings(settings));
   // The shake: the measured path's motion about the follower, whose lag on
@@ -103,11 +115,6 @@ Similarity VirtualCamera::advance(const Similarity& path,
   // the slower part of the shake too, whatever the frame rate, which is
   // what sets the two springs apart.
   shake_.add(measured - y, dt);
-  if (dt > 0.0) seconds_ += dt;
-  if (!has_follower(settings)) {
-    weights_ = Similarity();
-    return x;
-  }
   if (!hold_weights) update_weights(x, y);
   // The smoothing spring itself is pulled onto the follower, velocity and
   // guide too, rather than only the output blended: left alone it would

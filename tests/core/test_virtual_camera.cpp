@@ -203,4 +203,41 @@ TEST(the_follower_waits_for_the_first_seconds_after_a_start) {
   CHECK(with.weights().dx == held);
 }
 
+// The largest change of the per-frame motion of the x output on a shaken
+// 40 px/s pan, the follower off from `off` to `on` seconds.
+double largest_change_of_motion(double off, double on) {
+  VirtualCamera camera;
+  const Similarity zero;
+  camera.start(zero, zero, zero);
+  double last = 0.0, last_step = 0.0, largest = 0.0;
+  for (int i = 1; i < 9 * kFps; ++i) {
+    const double t = i / kFps;
+    const SpringSettings s =
+        t >= off && t < on ? without_follower() : SpringSettings();
+    const Similarity target{slow_part(t, 40.0), 0, 0, 0};
+    const Similarity lead{slow_part(t + 7 / kFps, 40.0), 0, 0, 0};
+    const Similarity measured{pan(t, 40.0) + shake(t), 0, 0, 0};
+    const double x = camera.advance(target, lead, measured, 1 / kFps, s).dx;
+    const double step = x - last;
+    if (i > 1) largest = std::fmax(largest, std::fabs(step - last_step));
+    last = x;
+    last_step = step;
+  }
+  return largest;
+}
+
+TEST(turning_the_follower_off_and_on_while_it_leads_moves_nothing_abruptly) {
+  // Off while it leads (3 s) and on again (3.5 s), as a property change
+  // while playing would. Coming back, the follower catches up the lag the
+  // spring alone built meanwhile, as at the start of a pan (measured: the
+  // per-frame motion changes by up to 0.87 px, 0.40 px untouched); taking
+  // up at once a gap left from before the switch changed it by 13 px.
+  const double untouched = largest_change_of_motion(100.0, 100.0);
+  const double toggled = largest_change_of_motion(3.0, 3.5);
+  std::printf("  largest change of the per-frame motion: %.3f px (%.3f "
+              "untouched)\n", toggled, untouched);
+  CHECK_LT(untouched, 1.0);
+  CHECK_LT(toggled, 2.0);
+}
+
 TEST_MAIN()

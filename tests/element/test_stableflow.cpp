@@ -910,23 +910,10 @@ flat (const GstVideoInfo * info, guint8 level)
       CV_8U, cv::Scalar (level));
 }
 
-/* The largest change of the correction from one frame to the next over
- * out[from .. to]. */
-static double
-largest_correction_step (const std::vector < GstBuffer * >&out, guint from,
-    guint to)
-{
-  double largest = 0.0;
-  for (guint i = from; i <= to; ++i)
-    largest = std::max (largest, std::hypot (figure (out[i], "correction-dx")
-            - figure (out[i - 1], "correction-dx"), figure (out[i],
-                "correction-dy") - figure (out[i - 1], "correction-dy")));
-  return largest;
-}
-
 GST_START_TEST (test_featureless_frames_keep_the_correction_continuous)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  GstHarness *h = harness_for (&info, "border=black");
   /* The shaken scene (a 12 px step just before the burst), 5 black, 5
    * overexposed, 5 mid-grey frames, the scene again. */
   Pictures p = spliced_scenes (&info, 30, 30);
@@ -936,33 +923,23 @@ GST_START_TEST (test_featureless_frames_keep_the_correction_continuous)
       p.push_back (flat (&info, level));
   for (guint i = 45; i < 60; ++i)
     p.push_back (shaken_view (&info, i));
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  fail_unless (correction_size (out[29]) > 3.0,
+      "the test's step is too small: %.2f", correction_size (out[29]));
+  for (guint i = 0; i < out.size (); ++i)
+    fail_unless_equals_int (int_figure (out[i], "scene-cut"), 0);
   /* Through the burst and back into the scene the path holds: the
-   * correction moves on smoothly, still settling after the step. The
-   * smoothing spring alone settles by under a pixel a frame; the follower
-   * (the defaults) catches the step up faster by design, and a jump (the
-   * path lost) would move the correction by the whole step. */
-  const struct
-  {
-    const gchar *settings;
-    double largest_step;
-  } runs[] = {
-    {"border=black k-follow=0", 1.0},
-    {"border=black", 3.0},
-  };
-  for (const auto & run:runs) {
-    GstHarness *h = harness_for (&info, run.settings);
-    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
-    fail_unless (correction_size (out[29]) > 3.0,
-        "the test's step is too small: %.2f", correction_size (out[29]));
-    for (guint i = 0; i < out.size (); ++i)
-      fail_unless_equals_int (int_figure (out[i], "scene-cut"), 0);
-    const double step = largest_correction_step (out, 30, 45);
-    GST_INFO ("%s: largest step %.2f px", run.settings, step);
-    fail_unless (step < run.largest_step, "%s: the correction jumps %.2f px",
-        run.settings, step);
-    unref_all (out);
-    gst_harness_teardown (h);
+   * correction moves on smoothly (still settling after the step), by under
+   * a pixel a frame. */
+  for (guint i = 30; i <= 45; ++i) {
+    const double step = std::hypot (figure (out[i], "correction-dx") -
+        figure (out[i - 1], "correction-dx"), figure (out[i],
+            "correction-dy") - figure (out[i - 1], "correction-dy"));
+    fail_unless (step < 1.0, "frame %u: the correction jumps %.2f px", i,
+        step);
   }
+  unref_all (out);
+  gst_harness_teardown (h);
 }
 
 GST_END_TEST;
