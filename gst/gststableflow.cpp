@@ -10,10 +10,10 @@
  * Lucas-Kanade, outliers rejected by RANSAC), a centred Gaussian over
  * `window` frames smooths the measured path, a virtual camera follows that
  * on a critically damped spring whose damper is guided by the path a half
- * window ahead (handing over to a stiffer spring, `k-follow`, while it lags
- * behind a pan by more than the shake), and each frame is warped by the difference between the
- * virtual camera and the measured path, with a zoom just large enough to
- * hide the borders.  Output lags input by (window - 1) / 2 frames, which the element
+ * window ahead (and pulled onto a stiffer spring, `k-follow`, while it lags
+ * behind a pan by more than the shake), and each frame is warped by the
+ * difference between the virtual camera and the measured path, with a zoom
+ * just large enough to hide the borders.  Output lags input by (window - 1) / 2 frames, which the element
  * reports in the LATENCY query; every input frame comes out once, in order,
  * with its own timestamps.
  *

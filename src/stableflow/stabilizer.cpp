@@ -113,19 +113,20 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   return out;
 }
 
+std::pair<size_t, size_t> Stabilizer::scene_of(size_t i) const {
+  return scene_span(frames_.size(), i,
+                    [this](size_t j) { return frames_[j].scene_cut; });
+}
+
 Similarity Stabilizer::smooth_at(size_t i) const {
-  const auto [first, end] = scene_span(
-      frames_.size(), i, [this](size_t j) { return frames_[j].scene_cut; });
+  const auto [first, end] = scene_of(i);
   return gaussian_smooth_at(
       end - first, i - first, weights_,
       [this, first = first](size_t j) { return frames_[first + j].measured_path; });
 }
 
-Similarity Stabilizer::lead_at(size_t i) const {
-  const size_t end = scene_span(frames_.size(), i, [this](size_t j) {
-                       return frames_[j].scene_cut;
-                     }).second;
-  const size_t j = std::min(i + static_cast<size_t>(radius_), end - 1);
+Similarity Stabilizer::lead_at(size_t i, size_t scene_end) const {
+  const size_t j = std::min(i + static_cast<size_t>(radius_), scene_end - 1);
   return frames_[j].measured_path;
 }
 
@@ -136,7 +137,8 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
   // let the guide see a pan coming instead of learning of it late.  A
   // stream or a scene starts at rest on its Gaussian (the mean of its first
   // frames), not on its first frame's shake.
-  const Similarity lead = lead_at(i);
+  const size_t scene_end = scene_of(i).second;
+  const Similarity lead = lead_at(i, scene_end);
   if (!camera.started() || frames_[i].scene_cut) {
     camera.start(target, target, lead);
     return target;
@@ -145,9 +147,6 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
   // frames before a cut, the provisional frames the zoom looks at) its
   // path keeps more of the shake, which the follower would take for a
   // motion: those frames keep the follower's share where it was.
-  const size_t scene_end = scene_span(frames_.size(), i, [this](size_t j) {
-                             return frames_[j].scene_cut;
-                           }).second;
   const bool window_cut = scene_end - 1 - i < static_cast<size_t>(radius_);
   // Without a window there is nothing ahead to tell a pan from shake by,
   // and the follower only adds its own shake: off.

@@ -5,6 +5,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -81,9 +82,12 @@ class Stabilizer {
   // The Gaussian pass at frames_[i]: the measured path averaged over the
   // frames of its own scene in the window.
   Similarity smooth_at(size_t i) const;
+  // The frames [first, end) of frames_[i]'s scene in the window.
+  std::pair<size_t, size_t> scene_of(size_t i) const;
   // What the spring's guide follows at frames_[i]: the measured path a
-  // half window later (as far as the frames pushed and the scene go).
-  Similarity lead_at(size_t i) const;
+  // half window later (as far as the frames pushed and the scene, which
+  // ends at `scene_end`, go).
+  Similarity lead_at(size_t i, size_t scene_end) const;
   // Advances `camera` to frames_[i], pulled towards `target` (the
   // Gaussian there), restarting it at a cut; returns the virtual camera.
   Similarity first_pass(VirtualCamera& camera, size_t i,
