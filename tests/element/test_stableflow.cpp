@@ -910,6 +910,73 @@ flat (const GstVideoInfo * info, guint8 level)
       CV_8U, cv::Scalar (level));
 }
 
+/* The shaken scene with the camera panning 1 px a frame from frame 45 to
+ * 120, then still again. */
+static Pictures
+shaken_pan (const GstVideoInfo * info, guint n)
+{
+  Pictures p;
+  for (guint i = 0; i < n; ++i) {
+    stableflow::Similarity camera = shake_at (i);
+    camera.dx += CLAMP ((gint) i - 45, 0, 75);
+    p.push_back (view_of (scene (), camera, info));
+  }
+  return p;
+}
+
+/* How far the output strays from the camera's intent: the mean correction
+ * over frames [from, to), where the shake averages out and the lag (or the
+ * overshoot) remains. */
+static double
+mean_correction_dx (const std::vector < GstBuffer * >&out, guint from,
+    guint to)
+{
+  double sum = 0.0;
+  for (guint i = from; i < to; ++i)
+    sum += figure (out[i], "correction-dx");
+  return sum / (to - from);
+}
+
+/* The largest such mean over half a second, from frame `from` on. */
+static double
+largest_slow_correction_dx (const std::vector < GstBuffer * >&out,
+    guint from)
+{
+  double largest = 0.0;
+  for (guint i = from; i + 15 <= out.size (); ++i)
+    largest = std::max (largest, std::fabs (mean_correction_dx (out, i,
+                i + 15)));
+  return largest;
+}
+
+GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  const Pictures pictures = shaken_pan (&info, 180);
+  double lag[2], after[2];
+  const gchar *settings[2] = { "", "k-follow=0" };
+  for (int run = 0; run < 2; ++run) {
+    GstHarness *h = harness_for (&info, settings[run]);
+    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
+    lag[run] = std::fabs (mean_correction_dx (out, 60, 120));
+    after[run] = largest_slow_correction_dx (out, 121);
+    unref_all (out);
+    gst_harness_teardown (h);
+  }
+  GST_INFO ("lag during the pan %.2f px (%.2f with k-follow=0), after it "
+      "%.2f px (%.2f)", lag[0], lag[1], after[0], after[1]);
+  /* The property reaches the core: the defaults trail the pan by far less
+   * than the smoothing spring alone (which runs into the 16 px bound on the
+   * correction: measured 3.6 against 15.1 px), and swing past its stop,
+   * abrupt here, by less (7.0 against 12.5 px). */
+  fail_unless (lag[0] < 0.5 * lag[1], "lag %.2f px, %.2f without the "
+      "follower", lag[0], lag[1]);
+  fail_unless (after[0] < 0.67 * after[1], "after the pan %.2f px, %.2f "
+      "without the follower", after[0], after[1]);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_featureless_frames_keep_the_correction_continuous)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
@@ -1327,6 +1394,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_short_buffer_passes_unchanged);
   tcase_add_test (tc, test_scene_cut_restarts_the_path);
   tcase_add_test (tc, test_featureless_frames_keep_the_correction_continuous);
+  tcase_add_test (tc, test_the_follower_keeps_up_with_a_pan);
   tcase_add_test (tc,
       test_noise_frames_pass_and_the_scene_after_them_starts_afresh);
   tcase_add_test (tc, test_missing_irregular_and_backwards_timestamps);
