@@ -34,13 +34,14 @@ class ShakeLevel {
 double follow_weight(double smooth, double follow, double shake_rms);
 
 // The virtual camera of the first pass.  With a follower (`k_follow` above
-// the smoothing spring's constant) each axis is
-//   F = X + w (Y - X),  w = follow_weight(X, Y, shake RMS),
-// X the smoothing spring, Y the same spring at `k_follow`.  On a still or
-// merely shaken camera X and Y stay close and F = X; when a pan starts or
-// stops, X trails it by many times the shake where the stiff Y keeps up, and
-// F follows Y until X has caught up, which replaces X's slow catch-up (a
-// "rubber band") by Y's quick one.
+// the smoothing spring's constant), after both springs advance a frame,
+// each axis of the smoothing spring X (position, velocity, guide) is pulled
+//   X += w (Y - X),  w = follow_weight(X, Y, shake RMS)
+// towards the follower Y, the same spring at `k_follow`, and X is the
+// output.  On a still or merely shaken camera X and Y stay close, w = 0 and
+// X smooths alone; when a pan starts or stops, X trails it by many times the
+// shake where the stiff Y keeps up, and is carried along with Y instead of
+// catching up slowly afterwards (a "rubber band").
 class VirtualCamera {
  public:
   bool started() const { return smooth_.started(); }
@@ -50,7 +51,8 @@ class VirtualCamera {
              const Similarity& lead);
   // One frame: `path` is what the springs are tied to (the Gaussian),
   // `measured` the measured path at that frame, `lead` the guide's lead.
-  // `hold_weights` keeps the last frame's weights (see Stabilizer::pop).
+  // `hold_weights` keeps the last frame's weights (where the Gaussian's
+  // window is cut short: see Stabilizer::first_pass).
   Similarity advance(const Similarity& path, const Similarity& lead,
                      const Similarity& measured, double dt,
                      const SpringSettings& settings,
@@ -68,7 +70,7 @@ class VirtualCamera {
 };
 
 // The follower's constants: `k_follow` on every axis, never softer than the
-// smoothing spring there.
+// smoothing spring there; whether there is a follower at all.
 SpringSettings follower_settings(const SpringSettings& settings);
 bool has_follower(const SpringSettings& settings);
 

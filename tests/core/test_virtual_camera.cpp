@@ -1,6 +1,7 @@
 // The final path: the smoothing spring and the follower it hands over to
 // while it lags behind an intended motion.
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "check.h"
@@ -47,8 +48,10 @@ struct Run {
 
 // One axis of the camera through VirtualCamera as the stabilizer drives it:
 // the spring's target is the measured path without its fastest shake (what
-// the Gaussian leaves), the guide's lead that target 7 frames later.
-Run run(double speed, const SpringSettings& s, double seconds = 14.0) {
+// the Gaussian leaves), the guide's lead that target 7 frames later; the
+// settings at each time from `settings_at`.
+Run run(double speed, const std::function<SpringSettings(double)>& settings_at,
+        double seconds = 14.0) {
   Run r;
   VirtualCamera camera;
   const int n = static_cast<int>(seconds * kFps);
@@ -59,12 +62,17 @@ Run run(double speed, const SpringSettings& s, double seconds = 14.0) {
     const Similarity lead{slow_part(t + 7 / kFps, speed), 0, 0, 0};
     if (i == 0) camera.start(target, target, lead);
     const Similarity x =
-        i == 0 ? target : camera.advance(target, lead, p, 1 / kFps, s);
+        i == 0 ? target
+               : camera.advance(target, lead, p, 1 / kFps, settings_at(t));
     r.out.push_back(x.dx);
     r.intended.push_back(pan(t, speed));
     r.weight.push_back(camera.weights().dx);
   }
   return r;
+}
+
+Run run(double speed, const SpringSettings& s) {
+  return run(speed, [s](double) { return s; });
 }
 
 SpringSettings without_follower() {
@@ -206,23 +214,16 @@ TEST(the_follower_waits_for_the_first_seconds_after_a_start) {
 // The largest change of the per-frame motion of the x output on a shaken
 // 40 px/s pan, the follower off from `off` to `on` seconds.
 double largest_change_of_motion(double off, double on) {
-  VirtualCamera camera;
-  const Similarity zero;
-  camera.start(zero, zero, zero);
-  double last = 0.0, last_step = 0.0, largest = 0.0;
-  for (int i = 1; i < 9 * kFps; ++i) {
-    const double t = i / kFps;
-    const SpringSettings s =
-        t >= off && t < on ? without_follower() : SpringSettings();
-    const Similarity target{slow_part(t, 40.0), 0, 0, 0};
-    const Similarity lead{slow_part(t + 7 / kFps, 40.0), 0, 0, 0};
-    const Similarity measured{pan(t, 40.0) + shake(t), 0, 0, 0};
-    const double x = camera.advance(target, lead, measured, 1 / kFps, s).dx;
-    const double step = x - last;
-    if (i > 1) largest = std::fmax(largest, std::fabs(step - last_step));
-    last = x;
-    last_step = step;
-  }
+  const Run r = run(
+      40.0,
+      [=](double t) {
+        return t >= off && t < on ? without_follower() : SpringSettings();
+      },
+      9.0);
+  double largest = 0.0;
+  for (size_t i = 2; i < r.out.size(); ++i)
+    largest = std::fmax(largest, std::fabs((r.out[i] - r.out[i - 1]) -
+                                           (r.out[i - 1] - r.out[i - 2])));
   return largest;
 }
 
