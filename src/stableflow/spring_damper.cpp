@@ -81,6 +81,10 @@ Similarity SpringDamperPath::position() const {
   return {x_.position(), y_.position(), angle_.position(), scale_.position()};
 }
 
+Similarity SpringDamperPath::velocity() const {
+  return {x_.velocity(), y_.velocity(), angle_.velocity(), scale_.velocity()};
+}
+
 void SpringDamperPath::pull_towards(const SpringDamperPath& other,
                                     const Similarity& w) {
   x_.pull_towards(other.x_, w.dx);

@@ -85,6 +85,7 @@ class SpringDamperPath {
                      double dt, const SpringSettings& settings);
   bool started() const { return started_; }
   Similarity position() const;
+  Similarity velocity() const;  // per axis, per second
   // Each axis' state the share given by `weights` (same fields) of the way
   // to `other`'s.
   void pull_towards(const SpringDamperPath& other, const Similarity& weights);

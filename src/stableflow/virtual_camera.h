@@ -38,7 +38,10 @@ double follow_weight(double smooth, double follow, double shake_rms);
 // each axis of the smoothing spring X (position, velocity, guide) is pulled
 //   X += w (Y - X),  w = follow_weight(X, Y, shake RMS)
 // towards the follower Y, the same spring at `k_follow`, and X is the
-// output.  On a still or merely shaken camera X and Y stay close, w = 0 and
+// output.  The gap is taken where X and Y will be a moment later at their
+// present velocities: at the end of a pan X, carried at the pan's speed, is
+// held on Y until its velocity agrees with Y's instead of being let go to
+// run on past the stop.  On a still or merely shaken camera X and Y stay close, w = 0 and
 // X smooths alone; when a pan starts or stops, X trails it by many times the
 // shake where the stiff Y keeps up, and is carried along with Y instead of
 // catching up slowly afterwards (a "rubber band").
@@ -61,7 +64,7 @@ class VirtualCamera {
   const Similarity& weights() const { return weights_; }
 
  private:
-  void update_weights(const Similarity& smooth, const Similarity& follow);
+  void update_weights();
 
   SpringDamperPath smooth_, follow_;
   ShakeLevel shake_;
