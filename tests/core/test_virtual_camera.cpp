@@ -181,6 +181,31 @@ TEST(a_pan_is_followed_and_its_stop_has_no_rubber_band) {
   CHECK_LT(with.weight.back(), 0.05);
 }
 
+TEST(the_smoothing_spring_is_held_on_the_follower_to_the_end_of_a_pan) {
+  // Once a pan stops, the smoothing spring is let go only when its
+  // velocity agrees with the follower's: let go earlier, at the pan's
+  // speed, it runs on past the stop before its soft spring brings it back.
+  // Some running on is the follower's own (a spring that follows a ramp
+  // without lag overshoots its end by about the lag it had at its start);
+  // the bounds lie between the figures with the look ahead (3.61 and
+  // 9.89 px) and without it (3.83 and 10.43).
+  const struct {
+    double speed, bound;
+  } pans[] = {{20.0, 3.7}, {60.0, 10.1}};
+  for (const auto& pan : pans) {
+    const Run r = run(pan.speed, SpringSettings());
+    double run_on = 0.0;  // the farthest ahead of the intent, 1 s average
+    for (size_t i = static_cast<size_t>(6.0 * kFps); i + 15 < r.out.size(); ++i) {
+      double sum = 0.0;
+      for (size_t j = i - 15; j <= i + 15; ++j) sum += r.out[j] - r.intended[j];
+      run_on = std::fmax(run_on, sum / 31);
+    }
+    std::printf("  %.0f px/s pan: runs on %.2f px past its stop\n", pan.speed,
+                run_on);
+    CHECK_LT(run_on, pan.bound);
+  }
+}
+
 TEST(the_follower_waits_for_the_first_seconds_after_a_start) {
   // A fast pan from the first frame, shaken: during the first 2/3 s the
   // output is the smoothing spring's, whatever the gap; by 3 s it has
