@@ -24,6 +24,9 @@
  * |[
  * gst-launch-1.0 v4l2src ! videoconvert ! stableflow k=1.9 window=9 ! videoconvert ! autovideosink
  * ]| A webcam with a shorter window (4 frames of delay).
+ * |[
+ * gst-launch-1.0 rtspsrc location=rtsp://mast-camera/stream ! decodebin ! videoconvert ! stableflow tripod=true ! videoconvert ! autovideosink
+ * ]| A camera on a swaying mast: the view is held still.
  */
 
 #ifdef HAVE_CONFIG_H
@@ -55,6 +58,7 @@ enum
   PROP_K_ROTATION,
   PROP_K_FOLLOW,
   PROP_DAMPING,
+  PROP_TRIPOD,
   PROP_WINDOW,
   PROP_SIGMA,
   PROP_BORDER,
@@ -100,6 +104,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_K_ROTATION kDefaults.spring.k_rotation
 #define DEFAULT_K_FOLLOW kDefaults.spring.k_follow
 #define DEFAULT_DAMPING damping_from_anchor (kDefaults.spring.anchor)
+#define DEFAULT_TRIPOD kDefaults.tripod
 #define DEFAULT_WINDOW kDefaults.window
 #define DEFAULT_SIGMA kDefaults.sigma
 #define DEFAULT_BORDER GST_STABLEFLOW_BORDER_ZOOM
@@ -152,6 +157,7 @@ struct _GstStableflow
   gdouble k_rotation;
   gdouble k_follow;
   GstStableflowDamping damping;
+  gboolean tripod;
   gint window;
   gdouble sigma;
   GstStableflowBorder border;
@@ -303,6 +309,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   s.spring.k_rotation = self->k_rotation;
   s.spring.k_follow = self->k_follow;
   s.spring.anchor = anchor_from_damping (self->damping);
+  s.tripod = self->tripod;
   s.window = odd_window (self->window);
   s.sigma = self->sigma;
   switch (self->border) {
@@ -797,6 +804,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_DAMPING:
       self->damping = (GstStableflowDamping) g_value_get_enum (value);
       break;
+    case PROP_TRIPOD:
+      self->tripod = g_value_get_boolean (value);
+      break;
     case PROP_WINDOW:
       if (GST_STATE (self) > GST_STATE_READY) {
         /* The window fixes the latency and the frames held. */
@@ -865,6 +875,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_DAMPING:
       g_value_set_enum (value, self->damping);
+      break;
+    case PROP_TRIPOD:
+      g_value_set_boolean (value, self->tripod);
       break;
     case PROP_WINDOW:
       g_value_set_int (value, self->window);
@@ -960,6 +973,13 @@ gst_stableflow_class_init (GstStableflowClass * klass)
       g_param_spec_enum ("damping", "Damping",
           "What the critically damped damper (c = 2 sqrt(k)) resists",
           GST_TYPE_STABLEFLOW_DAMPING, DEFAULT_DAMPING, playing));
+  g_object_class_install_property (gobject_class, PROP_TRIPOD,
+      g_param_spec_boolean ("tripod", "Tripod",
+          "For a fixed camera (a mast, a tripod): hold the view still "
+          "instead of following the camera, removing sway as slow as 0.2 Hz "
+          "along with the shake, and follow only a lasting change of aim "
+          "(within about 10 s). k, k-rotation, k-follow and damping are "
+          "not used while it is on", DEFAULT_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
           "Frames in the Gaussian pass (odd; an even value is rounded "
@@ -1054,6 +1074,7 @@ gst_stableflow_init (GstStableflow * self)
   self->k_rotation = DEFAULT_K_ROTATION;
   self->k_follow = DEFAULT_K_FOLLOW;
   self->damping = DEFAULT_DAMPING;
+  self->tripod = DEFAULT_TRIPOD;
   self->window = DEFAULT_WINDOW;
   self->sigma = DEFAULT_SIGMA;
   self->border = DEFAULT_BORDER;

@@ -5,7 +5,7 @@
 // Clip: --width --height --fps --seconds --seed --shake (peak px)
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
 //       --object 0|1 --object-side (share of the height)
-// Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --window --sigma
+// Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1 --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|crop|black|replicate
 //       --model translation|rigid|similarity
 #include <cstdio>
@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
   s.spring.k = o.num("k", s.spring.k);
   s.spring.k_rotation = o.num("k-rotation", s.spring.k_rotation);
   s.spring.k_follow = o.num("k-follow", s.spring.k_follow);
+  s.tripod = o.num("tripod", 0) != 0;
   const std::string damping = o.str("damping", "intent");
   s.spring.anchor = damping == "rest"   ? DamperAnchor::kRest
                      : damping == "path" ? DamperAnchor::kPath
@@ -101,5 +102,7 @@ int main(int argc, char** argv) {
   std::printf("drift_max_px %.2f\ndrift_max_deg %.3f\nzoom_max %.4f\n"
               "cropping %.4f\n",
               r.drift_max_px, r.drift_max_deg, r.zoom, r.cropping);
+  std::printf("wander_in_px %.2f\nwander_out_px %.2f\n", r.wander_in_px,
+              r.wander_out_px);
   return 0;
 }

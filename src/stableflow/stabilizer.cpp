@@ -22,6 +22,14 @@ LkEstimatorSettings estimator_settings_from(const StabilizerSettings& s) {
 
 }  // namespace
 
+SpringSettings tripod_spring() {
+  SpringSettings s;
+  s.k = s.k_rotation = 0.25;
+  s.anchor = DamperAnchor::kRest;
+  s.k_follow = 0.0;
+  return s;
+}
+
 Stabilizer::Stabilizer(int width, int height,
                        const StabilizerSettings& settings,
                        std::unique_ptr<MotionEstimator> estimator)
@@ -150,7 +158,7 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
   const bool window_cut = scene_end - 1 - i < static_cast<size_t>(radius_);
   // Without a window there is nothing ahead to tell a pan from shake by,
   // and the follower only adds its own shake: off.
-  SpringSettings spring = settings_.spring;
+  SpringSettings spring = settings_.tripod ? tripod_spring() : settings_.spring;
   if (radius_ == 0) spring.k_follow = 0.0;
   return camera.advance(target, lead, frames_[i].measured_path,
                         frames_[i].step_seconds, spring, window_cut);

@@ -32,6 +32,10 @@ struct StabilizerSettings {
   int max_features = 200;
   MotionModel model = MotionModel::kRigid;
   Denoiser denoise = Denoiser::kNone;  // on the analysis image only
+  // A fixed camera (a mast, a tripod): the output holds its view instead of
+  // following the camera, whatever the frequency of the motion; `spring`
+  // is not used (see tripod_spring()).
+  bool tripod = false;
 
   int radius() const { return window > 1 ? (window - 1) / 2 : 0; }
 };
@@ -42,6 +46,13 @@ struct AnalysisInput {
   cv::Mat plane;
   PixelOrder order = PixelOrder::kGray;
 };
+
+// The first pass of the tripod mode: a spring whose damper resists any
+// motion (kRest), so soft that only a lasting change of aim is followed
+// (critically damped at 0.5 rad/s: within about 10 s), with no follower.
+// Shake and sway at 0.2 Hz and above are held: a spring at k passes about
+// k / (2 pi f)^2 of motion at f Hz.
+SpringSettings tripod_spring();
 
 class Stabilizer {
  public:

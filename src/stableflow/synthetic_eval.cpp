@@ -39,10 +39,12 @@ std::vector<double> pan_offsets(const SyntheticClip& clip, int frames) {
 struct Split {
   double jitter_rms = 0.0;
   double drift_max = 0.0;
+  double wander = 0.0;  // the slow part's range from `settled` on
 };
 
-Split split(const std::vector<double>& v, int radius) {
+Split split(const std::vector<double>& v, int radius, long settled) {
   Split s;
+  double slow_min = INFINITY, slow_max = -INFINITY;
   double sum2 = 0.0;
   const long n = static_cast<long>(v.size());
   for (long i = 0; i < n; ++i) {
@@ -55,8 +57,13 @@ Split split(const std::vector<double>& v, int radius) {
     const double slow = sum / count;
     sum2 += (v[i] - slow) * (v[i] - slow);
     s.drift_max = std::max(s.drift_max, std::fabs(slow));
+    if (i >= settled) {
+      slow_min = std::min(slow_min, slow);
+      slow_max = std::max(slow_max, slow);
+    }
   }
   s.jitter_rms = n ? std::sqrt(sum2 / n) : 0.0;
+  s.wander = slow_max >= slow_min ? slow_max - slow_min : 0.0;
   return s;
 }
 
@@ -151,15 +158,18 @@ SyntheticScore run_synthetic(const SyntheticClip& clip,
     out_a.push_back(e.angle * 180 / kPi);
   }
   const int radius = static_cast<int>(std::lround(clip.fps / 2));
-  const Split ix = split(in_x, radius), iy = split(in_y, radius);
-  const Split ox = split(out_x, radius), oy = split(out_y, radius);
-  const Split ia = split(in_a, radius), oa = split(out_a, radius);
+  const long settled = std::lround(2.0 * clip.fps);
+  const Split ix = split(in_x, radius, settled), iy = split(in_y, radius, settled);
+  const Split ox = split(out_x, radius, settled), oy = split(out_y, radius, settled);
+  const Split ia = split(in_a, radius, settled), oa = split(out_a, radius, settled);
   score.jitter_in_px = std::hypot(ix.jitter_rms, iy.jitter_rms);
   score.jitter_out_px = std::hypot(ox.jitter_rms, oy.jitter_rms);
   score.jitter_in_deg = ia.jitter_rms;
   score.jitter_out_deg = oa.jitter_rms;
   score.drift_max_px = std::max(ox.drift_max, oy.drift_max);
   score.drift_max_deg = oa.drift_max;
+  score.wander_in_px = std::max(ix.wander, iy.wander);
+  score.wander_out_px = std::max(ox.wander, oy.wander);
   double inverse_sum = 0.0;
   score.zoom = 1.0;
   for (const FrameResult& r : results) {

@@ -57,6 +57,11 @@ struct SyntheticScore {
   double jitter_out_deg = 0.0;
   double drift_max_px = 0.0;  // largest slow deviation from the intent
   double drift_max_deg = 0.0;
+  // How far the slow part moves after the first 2 s, largest minus
+  // smallest, x or y: slow sway left in, or a lag, but not the offset a
+  // stabilizer starts with (a constant offset is no motion).
+  double wander_in_px = 0.0;
+  double wander_out_px = 0.0;
   double zoom = 1.0;      // largest zoom the border policy used
   double cropping = 1.0;  // mean over frames of 1 / zoom
   double reduction_px() const { return 1.0 - jitter_out_px / jitter_in_px; }

@@ -194,4 +194,78 @@ TEST(the_guide_sees_a_pan_coming_through_the_window) {
   CHECK_LT(worst_lag, 0.85 * worst_lag_without);
 }
 
+TEST(the_tripod_mode_follows_only_a_lasting_change_of_aim) {
+  // Still for 2 s, then the camera is turned 4 px (over 5 frames) and
+  // stays: the tripod holds the old view at first and settles on the new
+  // one within about 10 s (a critically damped spring at 0.5 rad/s leaves
+  // 4% of a step after 10 s).
+  const int frames = 30 * 16, step_at = 60;
+  std::vector<Similarity> motions(frames);
+  for (int i = step_at; i < step_at + 5; ++i) motions[i].dx = 0.8;
+  StabilizerSettings s;
+  s.tripod = true;
+  const std::vector<FrameResult> out = stabilize_scripted(motions, s);
+  CHECK(out.size() == static_cast<size_t>(frames));
+  if (out.size() != static_cast<size_t>(frames)) return;
+  const auto moved = [&](int i) { return out[i].physics_path.dx; };
+  std::printf("  tripod after a 4 px turn: %.2f px followed after 0.5 s, "
+              "%.2f after 2 s, %.2f after 10 s\n",
+              moved(step_at + 15), moved(step_at + 60), moved(step_at + 300));
+  CHECK_LT(std::fabs(moved(step_at - 8)), 0.01);  // still before (and its window)
+  CHECK_LT(moved(step_at + 15), 0.4);             // held at first
+  CHECK(moved(step_at + 300) > 3.6);              // settled within 10 s
+  CHECK_LT(moved(frames - 1), 4.05);              // and no overshoot
+  for (const FrameResult& r : out) CHECK(std::isfinite(r.correction.dx));
+}
+
+TEST(turning_the_tripod_mode_on_and_off_while_playing_moves_nothing_abruptly) {
+  // A pan at 20 px/s (0.67 px a frame) throughout; the tripod goes on at
+  // 2 s and off at 4 s (settings apply to the frames popped after, 7
+  // frames later).
+  const int frames = 30 * 7;
+  std::vector<Similarity> motions(frames, Similarity{20.0 / 30.0, 0, 0, 0});
+  Stabilizer stab(160, 90, StabilizerSettings(),
+                  std::make_unique<ScriptedEstimator>(motions));
+  std::vector<FrameResult> out;
+  for (int i = 0; i < frames; ++i) {
+    StabilizerSettings s;
+    s.tripod = i >= 60 && i < 120;
+    stab.update_settings(s);
+    stab.push(blank_input(), i / 30.0);
+    while (auto r = stab.pop()) out.push_back(*r);
+  }
+  while (auto r = stab.pop(true)) out.push_back(*r);
+  CHECK(out.size() == static_cast<size_t>(frames));
+  if (out.size() != static_cast<size_t>(frames)) return;
+  const auto step = [&](int i) {
+    return out[i].physics_path.dx - out[i - 1].physics_path.dx;
+  };
+  // On: the camera's position and velocity carry over and the rest damper
+  // slows it down, a little each frame.
+  double worst_change = 0.0, slowest = 1.0;
+  for (int i = 45; i < 110; ++i) {
+    worst_change = std::max(worst_change, std::fabs(step(i) - step(i - 1)));
+    slowest = std::min(slowest, step(i));
+  }
+  // Off: the view, left 23 px behind by the pan, is brought back onto it
+  // by the follower (a gap far above the shake, none here, is intent)
+  // within 3 s, at no more than about three times the pan's speed.
+  double largest_step = 0.0;
+  for (int i = 110; i < frames; ++i) largest_step = std::max(largest_step, step(i));
+  const auto behind = [&](int i) {
+    return out[i].measured_path.dx - out[i].physics_path.dx;
+  };
+  const double behind_at_off = behind(113), behind_after = behind(frames - 1);
+  std::printf("  tripod on: step changes by %.3f px at most, slows to %.2f; "
+              "off: %.2f px behind, steps up to %.2f px, %.2f px behind "
+              "2.7 s after\n",
+              worst_change, slowest, behind_at_off, largest_step, behind_after);
+  // Measured 0.115 px: the 0.67 px step is taken away over about 2 s.
+  CHECK_LT(worst_change, 0.15);
+  CHECK_LT(slowest, 0.3);  // the tripod did hold against the pan
+  CHECK(behind_at_off > 10.0);
+  CHECK_LT(largest_step, 3.0);
+  CHECK_LT(std::fabs(behind_after), 0.15 * behind_at_off);
+}
+
 TEST_MAIN()

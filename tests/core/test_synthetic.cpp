@@ -121,4 +121,50 @@ TEST(a_large_moving_object_keeps_the_shake_removed) {
   CHECK_LT(b.drift_max_px, a.drift_max_px + 0.5);
 }
 
+// A camera on a mast: sway between 0.2 and 1 Hz, which the defaults take
+// for intended motion and follow; the tripod mode holds the view.
+TEST(the_tripod_mode_holds_a_swaying_fixed_camera_still) {
+  SyntheticClip clip;
+  clip.pan_speed = 0.0;
+  clip.shake.translation = 15.0 / 3;  // the benchmark's peak: 15 px, 1.5 deg
+  clip.shake.rotation = 1.5 / 3;
+  clip.shake.low_hz = 0.2;
+  clip.shake.high_hz = 1.0;
+  StabilizerSettings tripod;
+  tripod.tripod = true;
+  const SyntheticScore a = run_synthetic(clip, StabilizerSettings());
+  const SyntheticScore b = run_synthetic(clip, tripod);
+  std::printf("  sway %.2f px slow, %.3f px fast; defaults %.2f px and "
+              "%.3f px left, tripod %.2f and %.3f\n",
+              a.wander_in_px, a.jitter_in_px, a.wander_out_px, a.jitter_out_px,
+              b.wander_out_px, b.jitter_out_px);
+  CHECK(b.frames_out == b.frames_in);
+  // Measured: the defaults keep nearly all the sway (16.95 of 17.60 px of
+  // slow range, 1.76 px above 1 Hz); the tripod 4.85 px (most of it its
+  // slow settling from the start's guess) and 0.085 px.
+  CHECK(a.wander_out_px > 0.8 * a.wander_in_px);  // the test means something
+  CHECK_LT(b.wander_out_px, 0.35 * a.wander_in_px);
+  CHECK_LT(b.jitter_out_px, 0.15);
+  CHECK_LT(b.jitter_out_deg, 0.01);
+}
+
+// On hand shake over a fixed camera the tripod mode is at least as steady.
+TEST(the_tripod_mode_keeps_hand_shake_removed) {
+  SyntheticClip clip;
+  clip.pan_speed = 0.0;
+  clip.shake.translation = 15.0 / 3;
+  clip.shake.rotation = 1.5 / 3;
+  StabilizerSettings tripod;
+  tripod.tripod = true;
+  const SyntheticScore a = run_synthetic(clip, StabilizerSettings());
+  const SyntheticScore b = run_synthetic(clip, tripod);
+  std::printf("  still hand shake: %.3f px and %.4f deg left by the "
+              "defaults, %.3f and %.4f by the tripod\n",
+              a.jitter_out_px, a.jitter_out_deg, b.jitter_out_px,
+              b.jitter_out_deg);
+  CHECK(b.frames_out == b.frames_in);
+  CHECK_LT(b.jitter_out_px, a.jitter_out_px);
+  CHECK_LT(b.jitter_out_deg, a.jitter_out_deg);
+}
+
 TEST_MAIN()

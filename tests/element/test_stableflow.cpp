@@ -967,12 +967,69 @@ GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
       "%.2f px (%.2f)", lag[0], lag[1], after[0], after[1]);
   /* The property reaches the core: the defaults trail the pan by far less
    * than the smoothing spring alone (which runs into the 16 px bound on the
-   * correction: measured 3.6 against 15.1 px), and swing past its stop,
-   * abrupt here, by less (7.0 against 12.5 px). */
+   * correction: measured 3.1 against 15.1 px), and swing past its stop,
+   * abrupt here, by less (6.5 against 12.5 px). */
   fail_unless (lag[0] < 0.5 * lag[1], "lag %.2f px, %.2f without the "
       "follower", lag[0], lag[1]);
   fail_unless (after[0] < 0.67 * after[1], "after the pan %.2f px, %.2f "
       "without the follower", after[0], after[1]);
+}
+
+GST_END_TEST;
+
+/* A camera on a mast: the shake, and a sway of 5 px at 0.4 Hz. */
+static Pictures
+swaying_mast (const GstVideoInfo * info, guint n)
+{
+  Pictures p;
+  for (guint i = 0; i < n; ++i) {
+    stableflow::Similarity camera = shake_at (i);
+    camera.dx += 5.0 * sin (2 * G_PI * 0.4 * i / FPS);
+    p.push_back (view_of (scene (), camera, info));
+  }
+  return p;
+}
+
+/* How far the output moves over frames [from, to): the range of the
+ * measured path plus the correction (the output's own path). */
+static double
+output_range_x (const std::vector < GstBuffer * >&out, guint from, guint to)
+{
+  double lo = G_MAXDOUBLE, hi = -G_MAXDOUBLE;
+  for (guint i = from; i < to; ++i) {
+    const double x = figure (out[i], "measured-x") + figure (out[i],
+        "correction-dx");
+    lo = std::min (lo, x);
+    hi = std::max (hi, x);
+  }
+  return hi - lo;
+}
+
+GST_START_TEST (test_the_tripod_mode_holds_a_swaying_mast_still)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  const guint n = 300;
+  const Pictures pictures = swaying_mast (&info, n);
+  double range[2];
+  const gchar *settings[2] = { "", "tripod=true" };
+  for (int run = 0; run < 2; ++run) {
+    GstHarness *h = harness_for (&info, settings[run]);
+    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
+    fail_unless_equals_int (out.size (), n);
+    /* From 6 s on: the tripod settles from its first guess (the mean of
+     * the first frames, off the sway's centre) over the first seconds. */
+    range[run] = output_range_x (out, 180, n);
+    unref_all (out);
+    gst_harness_teardown (h);
+  }
+  GST_INFO ("the output moves over %.2f px at the defaults, %.2f px with "
+      "tripod=true", range[0], range[1]);
+  /* The defaults take a sway this slow for intended motion and follow
+   * most of its 10 px; the tripod holds the view (measured: 11.17 px
+   * against 0.82). */
+  fail_unless (range[0] > 6.0, "the defaults moved %.2f px", range[0]);
+  fail_unless (range[1] < 0.25 * range[0], "tripod=true moved %.2f px, "
+      "the defaults %.2f px", range[1], range[0]);
 }
 
 GST_END_TEST;
@@ -1210,6 +1267,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
     {"k-rotation", "0.01", "1000"},
     {"k-follow", "0", "1000"},
     {"damping", "path", "rest"},
+    {"tripod", "true", "false"},
     {"border", "black", "replicate"},
     {"border", "crop", "black"},
     {"max-angle", "0", "45"},
@@ -1402,6 +1460,7 @@ stableflow_suite (void)
   tcase_add_test (tc, test_extreme_property_values_stay_finite);
   tcase_add_test (tc, test_out_of_range_values_are_refused);
   tcase_add_test (tc, test_still_camera_passes_unchanged);
+  tcase_add_test (tc, test_the_tripod_mode_holds_a_swaying_mast_still);
   tcase_add_test (tc, test_default_zoom_covers_every_correction);
 
   /* check runs no test, and passes, for a case name it does not know: a
