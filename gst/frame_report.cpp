@@ -52,6 +52,7 @@ frame_fields (const stableflow::FrameResult & r, double warp_seconds)
     {"correction-angle", r.correction.angle * kDegrees, false},
     {"correction-scale", std::exp (r.correction.log_scale), false},
     {"zoom", r.zoom, false},
+    {"uncovered", r.uncovered, false},
     {"estimate-ms", r.estimate_seconds * 1e3, false},
     {"smooth-ms", r.smooth_seconds * 1e3, false},
     {"warp-ms", warp_seconds * 1e3, false},

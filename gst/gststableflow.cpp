@@ -107,7 +107,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_TRIPOD kDefaults.tripod
 #define DEFAULT_WINDOW kDefaults.window
 #define DEFAULT_SIGMA kDefaults.sigma
-#define DEFAULT_BORDER GST_STABLEFLOW_BORDER_ZOOM
+#define DEFAULT_BORDER GST_STABLEFLOW_BORDER_FILL
 #define DEFAULT_MAX_SHIFT kDefaults.max_shift
 #define DEFAULT_MAX_ANGLE kDefaults.max_angle
 #define DEFAULT_ANALYSIS_WIDTH kDefaults.analysis_width
@@ -132,6 +132,7 @@ struct GstStableflowState
   };
   std::deque < Held > held;
   std::optional < stableflow::FrameResult > current;  /* being rendered */
+  stableflow::PreviousFrameFill fill;  /* border=fill's last output */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
   /* Frames of delay of the configured stabilizer, -1 before caps: read by
    * the LATENCY query from any thread, written by the streaming thread. */
@@ -225,6 +226,10 @@ gst_stableflow_border_get_type (void)
           "Zoom that grows only as much as the correction needs, easing in "
           "ahead of it and relaxing slowly (at most what crop uses)",
         "zoom"},
+    {GST_STABLEFLOW_BORDER_FILL,
+          "As zoom, up to a zoom of 1.075 (93% of the frame kept); pixels "
+          "a larger correction uncovers keep what the previous output frame "
+          "showed there", "fill"},
     {0, NULL, NULL},
   };
   return register_enum_once (&type, "GstStableflowBorder", values);
@@ -321,6 +326,9 @@ gst_stableflow_snapshot (GstStableflow * self)
       break;
     case GST_STABLEFLOW_BORDER_CROP:
       s.border = stableflow::BorderMode::kCrop;
+      break;
+    case GST_STABLEFLOW_BORDER_FILL:
+      s.border = stableflow::BorderMode::kFill;
       break;
     default:
       s.border = stableflow::BorderMode::kZoom;
@@ -445,6 +453,7 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   st->drop_held ();
   st->current.reset ();
   st->stabilizer.reset ();
+  st->fill.reset ();
   const stableflow::StabilizerSettings settings =
       gst_stableflow_snapshot (self);
   if (!gst_stableflow_guarded (self, "set up the stabilizer", [&] {
@@ -641,8 +650,11 @@ gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
           cv::Mat dst = stableflow_gst::plane_view (out, p);
           const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction,
               r.zoom, frame_size, src.size ());
-          stableflow::warp_plane (src, dst, m, mode,
-              stableflow_gst::black_fill (in->info.finfo, p));
+          if (mode == stableflow::BorderMode::kFill)
+            st->fill.warp (p, src, dst, m, r.scene_cut);
+          else
+            stableflow::warp_plane (src, dst, m, mode,
+                stableflow_gst::black_fill (in->info.finfo, p));
         }
       });
   return warped ? GST_FLOW_OK : GST_FLOW_ERROR;
@@ -678,6 +690,7 @@ gst_stableflow_drain (GstStableflow * self)
   }
   st->drop_held ();
   st->stabilizer->reset ();
+  st->fill.reset ();
   st->seen_first_buffer = false;
   return ret;
 }
@@ -689,6 +702,7 @@ gst_stableflow_flush (GstStableflow * self)
   st->drop_held ();
   if (st->stabilizer)
     st->stabilizer->reset ();
+  st->fill.reset ();
   st->seen_first_buffer = false;
 }
 
@@ -777,6 +791,7 @@ gst_stableflow_stop (GstBaseTransform * trans)
   }
   self->state->drop_held ();
   self->state->stabilizer.reset ();
+  self->state->fill.reset ();
   self->state->delay_frames.store (-1);
   self->state->reported_latency = GST_CLOCK_TIME_NONE;
   return TRUE;

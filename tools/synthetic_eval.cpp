@@ -6,7 +6,7 @@
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
 //       --object 0|1 --object-side (share of the height)
 // Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1 --window --sigma
-//       --max-shift --max-angle --analysis-width --max-features --border zoom|crop|black|replicate
+//       --max-shift --max-angle --analysis-width --max-features --border zoom|fill|crop|black|replicate
 //       --model translation|rigid|similarity
 #include <cstdio>
 #include <cstdlib>
@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   const std::string border = o.str("border", "zoom");
   s.border = border == "black"       ? BorderMode::kBlack
              : border == "replicate" ? BorderMode::kReplicate
+             : border == "fill"      ? BorderMode::kFill
              : border == "crop"      ? BorderMode::kCrop
                                      : BorderMode::kZoom;
   const std::string model = o.str("model", "rigid");
@@ -104,5 +105,6 @@ int main(int argc, char** argv) {
               r.drift_max_px, r.drift_max_deg, r.zoom, r.cropping);
   std::printf("wander_in_px %.2f\nwander_out_px %.2f\n", r.wander_in_px,
               r.wander_out_px);
+  std::printf("uncovered_percent %.2f\n", 100 * r.uncovered);
   return 0;
 }

@@ -1,8 +1,10 @@
 #include "stabilizer.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "gaussian_window.h"
+#include "warper.h"
 
 namespace stableflow {
 
@@ -114,6 +116,9 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   r.physics_path = first_pass(camera_, position, r.smoothed_path);
   r.correction = bound_correction(r.physics_path - r.measured_path, limits());
   r.zoom = zoom_for(position, r.correction);
+  const cv::Size size(width_, height_);
+  r.uncovered = uncovered_share(
+      plane_warp_matrix(r.correction, r.zoom, size, size), size);
   r.smooth_seconds = seconds_since(start);
   ++popped_in_history_;
   FrameResult out = r;
@@ -171,11 +176,13 @@ CorrectionLimits Stabilizer::limits() const {
 
 double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   if (settings_.border == BorderMode::kCrop) return zoom();
-  if (settings_.border != BorderMode::kZoom) return 1.0;
+  const bool fill = settings_.border == BorderMode::kFill;
+  if (settings_.border != BorderMode::kZoom && !fill) return 1.0;
   // What this frame and each frame already pushed after it need, so that
   // the zoom can start rising before a large correction arrives.
   const CorrectionLimits bounds = limits();
-  const double ceiling = crop_zoom(bounds, width_, height_);
+  double ceiling = crop_zoom(bounds, width_, height_);
+  if (fill) ceiling = std::min(ceiling, kFillZoomCeiling);
   zoom_needs_.clear();
   zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
   // The frames ahead, from a copy of the spring run on as far as the
@@ -202,6 +209,7 @@ double Stabilizer::zoom() const {
     case BorderMode::kCrop:
       return crop_zoom(limits(), width_, height_);
     case BorderMode::kZoom:
+    case BorderMode::kFill:
       return adaptive_zoom_.zoom();
     default:
       return 1.0;

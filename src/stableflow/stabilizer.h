@@ -25,7 +25,7 @@ struct StabilizerSettings {
   SpringSettings spring;
   int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
   double sigma = 6.0;        // its standard deviation, frames
-  BorderMode border = BorderMode::kZoom;
+  BorderMode border = BorderMode::kFill;
   double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
   double max_angle = 2.0;    // degrees
   int analysis_width = 480;  // pixels; 0 = full width

@@ -175,6 +175,7 @@ SyntheticScore run_synthetic(const SyntheticClip& clip,
   for (const FrameResult& r : results) {
     score.zoom = std::max(score.zoom, r.zoom);
     inverse_sum += 1.0 / r.zoom;
+    score.uncovered += r.uncovered / frames;
   }
   score.cropping = inverse_sum / frames;
   return score;

@@ -64,6 +64,7 @@ struct SyntheticScore {
   double wander_out_px = 0.0;
   double zoom = 1.0;      // largest zoom the border policy used
   double cropping = 1.0;  // mean over frames of 1 / zoom
+  double uncovered = 0.0; // mean share of the output with no input pixel
   double reduction_px() const { return 1.0 - jitter_out_px / jitter_in_px; }
   double reduction_deg() const {
     return 1.0 - jitter_out_deg / jitter_in_deg;

@@ -38,7 +38,13 @@ enum class BorderMode {
   kReplicate,  // uncovered pixels repeat the nearest edge pixel
   kCrop,       // a fixed zoom large enough that no border can appear
   kZoom,       // a zoom that grows only as much as each correction needs
+  kFill,       // kZoom up to kFillZoomCeiling; beyond, uncovered pixels keep
+               // what the previous output frame showed there
 };
+
+// The largest zoom of BorderMode::kFill: 93% of the frame's width and
+// height stay in view.
+constexpr double kFillZoomCeiling = 1.075;
 
 // What the motion estimator found between the previous frame and this one.
 struct MotionEstimate {
@@ -59,6 +65,8 @@ struct FrameResult {
                              // the final path
   Similarity correction;     // applied to the frame (bounded)
   double zoom = 1.0;         // extra zoom applied by the border policy
+  double uncovered = 0.0;    // share of the output the warp leaves with no
+                             // input pixel (black, replicated or filled)
   double step_seconds = 0.0;  // time since the previous frame (frame clock)
   bool scene_cut = false;    // a new scene starts here: the path restarts
   double estimate_seconds = 0.0;  // wall time spent estimating this frame

@@ -1,6 +1,7 @@
 #include "warper.h"
 
 #include <opencv2/imgproc.hpp>
+#include <algorithm>
 #include <cmath>
 
 namespace stableflow {
@@ -42,6 +43,75 @@ void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
       mode == BorderMode::kBlack ? cv::BORDER_CONSTANT : cv::BORDER_REPLICATE;
   cv::warpAffine(src, dst, cv::Mat(forward), dst.size(), cv::INTER_LINEAR,
                  border, fill);
+}
+
+double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
+  if (is_identity(forward) || size.width <= 0 || size.height <= 0) return 0.0;
+  // The input's outline mapped into the output, intersected with the
+  // output's: both convex, so the covered area is exact.
+  const float w = static_cast<float>(size.width), h = static_cast<float>(size.height);
+  const std::vector<cv::Point2f> frame = {{0, 0}, {w, 0}, {w, h}, {0, h}};
+  std::vector<cv::Point2f> mapped;
+  for (const cv::Point2f& p : frame) {
+    // Pixel centres are at integers: a pixel's area reaches half a pixel
+    // out, the same on both sides of the map.
+    const double x = p.x - 0.5, y = p.y - 0.5;
+    mapped.emplace_back(
+        static_cast<float>(forward(0, 0) * x + forward(0, 1) * y + forward(0, 2) + 0.5),
+        static_cast<float>(forward(1, 0) * x + forward(1, 1) * y + forward(1, 2) + 0.5));
+  }
+  std::vector<cv::Point2f> common;
+  const double covered = cv::intersectConvexConvex(frame, mapped, common);
+  if (!std::isfinite(covered)) return 1.0;
+  return std::clamp(1.0 - covered / (static_cast<double>(w) * h), 0.0, 1.0);
+}
+
+namespace {
+
+// Whether every output pixel of a plane of `size` maps back inside the
+// input: the four corners do (the map is affine).
+bool covers(const cv::Matx23d& forward, const cv::Size& size) {
+  cv::Matx23d inverse;
+  cv::invertAffineTransform(forward, inverse);
+  const double w = size.width - 1.0, h = size.height - 1.0;
+  for (const cv::Point2d q : {cv::Point2d(0, 0), cv::Point2d(w, 0),
+                              cv::Point2d(0, h), cv::Point2d(w, h)}) {
+    const double x = inverse(0, 0) * q.x + inverse(0, 1) * q.y + inverse(0, 2);
+    const double y = inverse(1, 0) * q.x + inverse(1, 1) * q.y + inverse(1, 2);
+    if (!(x >= -1e-6 && x <= w + 1e-6 && y >= -1e-6 && y <= h + 1e-6))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void PreviousFrameFill::warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
+                             const cv::Matx23d& forward, bool restart) {
+  if (restart) previous_.clear();
+  if (previous_.size() <= plane) previous_.resize(plane + 1);
+  cv::Mat& previous = previous_[plane];
+  const bool have_previous = previous.size() == dst.size() &&
+                             previous.type() == dst.type();
+  // OpenCV's warp takes sides under 32767 pixels, the widened input too.
+  const bool fits = std::max(src.cols, src.rows) + 2 < 32767;
+  if (!have_previous || !fits || covers(forward, src.size())) {
+    warp_plane(src, dst, forward, BorderMode::kReplicate, cv::Scalar());
+  } else {
+    // Transparent: output pixels whose source lies outside the input keep
+    // what dst holds, the previous output.  A bilinear sample needs its
+    // neighbour too, so the input's last row and column would count as
+    // outside and go stale: the input is widened by one replicated pixel
+    // each side (and the map shifted to match).
+    cv::copyMakeBorder(src, padded_, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+    cv::Matx23d shifted = forward;
+    shifted(0, 2) -= forward(0, 0) + forward(0, 1);
+    shifted(1, 2) -= forward(1, 0) + forward(1, 1);
+    previous.copyTo(dst);
+    cv::warpAffine(padded_, dst, cv::Mat(shifted), dst.size(),
+                   cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+  }
+  dst.copyTo(previous);
 }
 
 }  // namespace stableflow

@@ -1,6 +1,8 @@
 // Applies a correction to the planes of a frame.
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "types.h"
@@ -23,5 +25,28 @@ bool is_identity(const cv::Matx23d& m);
 // frame that needs no correction comes out bit-exact.
 void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
                 BorderMode mode, const cv::Scalar& fill);
+
+// The share of the output that `forward` leaves uncovered in a plane of
+// `size`.
+double uncovered_share(const cv::Matx23d& forward, const cv::Size& size);
+
+// BorderMode::kFill's warp: the pixels a correction uncovers keep what the
+// previous output frame showed there.  The output is steady, so that is
+// about the same place in the scene, a frame old; it is stale where
+// something moves at the edge, which is why the zoom still covers all it
+// can (kFillZoomCeiling).  Without a previous frame (the first, after a
+// restart, another size) the edge is replicated instead.
+class PreviousFrameFill {
+ public:
+  // Warps src into dst, plane `plane` of the frame; `restart` (a scene
+  // cut, a seek) forgets what the planes showed before.
+  void warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
+            const cv::Matx23d& forward, bool restart);
+  void reset() { previous_.clear(); }
+
+ private:
+  std::vector<cv::Mat> previous_;  // the last output, per plane
+  cv::Mat padded_;                 // scratch: the input with a 1 px edge
+};
 
 }  // namespace stableflow

@@ -177,6 +177,49 @@ TEST(chroma_plane_moves_with_luma) {
   CHECK_NEAR(2 * hx + 0.5, lx, 0.05);
 }
 
+TEST(uncovered_share_is_the_part_of_the_output_with_no_input) {
+  const cv::Size size(640, 360);
+  CHECK(uncovered_share(plane_warp_matrix({}, 1.0, size, size), size) == 0.0);
+  Similarity c;
+  c.dx = 64;  // a tenth of the width uncovered on the left
+  CHECK_NEAR(uncovered_share(plane_warp_matrix(c, 1.0, size, size), size), 0.1,
+             0.02);
+  // The zoom that correction needs covers it again.
+  const double z = needed_zoom(c, 640, 360, 2.0);
+  CHECK(uncovered_share(plane_warp_matrix(c, z + 1e-3, size, size), size) < 0.01);
+  // Extreme shapes stay within the warp's limits.
+  const cv::Size thin(32766, 2);
+  CHECK(uncovered_share(plane_warp_matrix(c, 1.0, thin, thin), thin) < 0.05);
+}
+
+TEST(fill_keeps_the_previous_output_where_the_correction_uncovers) {
+  const cv::Size size(80, 60);
+  cv::Mat first(size, CV_8U), second(size, CV_8U), out(size, CV_8U);
+  cv::RNG(3).fill(first, cv::RNG::UNIFORM, 0, 256);
+  cv::RNG(4).fill(second, cv::RNG::UNIFORM, 0, 256);
+  PreviousFrameFill fill;
+  Similarity still, moved;
+  moved.dx = 6;  // uncovers the six columns on the left
+  // The first frame has no previous output: the edge is replicated.
+  fill.warp(0, first, out, plane_warp_matrix(moved, 1.0, size, size), false);
+  for (int x = 0; x < 6; ++x)
+    CHECK(cv::norm(out.col(x), first.col(0), cv::NORM_INF) == 0);
+  // Next, a still frame (a plain copy), then the moved one: its left
+  // columns are the still frame's, the rest the moved picture.
+  fill.warp(0, first, out, plane_warp_matrix(still, 1.0, size, size), false);
+  fill.warp(0, second, out, plane_warp_matrix(moved, 1.0, size, size), false);
+  CHECK(cv::norm(out.colRange(0, 5), first.colRange(0, 5), cv::NORM_INF) == 0);
+  CHECK(cv::norm(out.colRange(7, 80), second.colRange(1, 74), cv::NORM_INF) == 0);
+  // After a restart (a scene cut) the old picture is not used.
+  fill.warp(0, second, out, plane_warp_matrix(moved, 1.0, size, size), true);
+  CHECK(cv::norm(out.colRange(0, 5), first.colRange(0, 5), cv::NORM_INF) > 0);
+  // Each plane has its own history; a plane of another size starts afresh.
+  cv::Mat chroma(30, 40, CV_8U, cv::Scalar(128)), chroma_out(30, 40, CV_8U);
+  fill.warp(1, chroma, chroma_out,
+            plane_warp_matrix(moved, 1.0, size, chroma.size()), false);
+  CHECK(cv::norm(chroma_out, chroma, cv::NORM_INF) == 0);  // replicated flat
+}
+
 TEST(shake_is_repeatable_and_has_the_asked_rms) {
   ShakeSettings s;
   s.seed = 42;

@@ -722,7 +722,7 @@ private:
     else if (n == "sigma")
       value = strf ("%g", rng_.chance (0.3) ? rng_.one < double > ({0.1, 100.0}) : rng_.uniform (0.1, 100.0));
     else if (n == "border")
-      value = rng_.one < const gchar * > ({"black", "replicate", "crop"});
+      value = rng_.one < const gchar * > ({"black", "replicate", "crop", "zoom", "fill"});
     else if (n == "max-shift")
       value = strf ("%g", rng_.one < double > ({0.0, 0.01, 0.05, 0.5, 0.999, 1.0, 20.0, 16384.0,
                       rng_.uniform (0.0, 16384.0)}));

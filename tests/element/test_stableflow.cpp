@@ -14,6 +14,7 @@
 #include "stableflow/border.h"
 #include "stableflow/shake.h"
 #include "stableflow/synthetic_scene.h"
+#include "stableflow/warper.h"
 
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
@@ -817,10 +818,78 @@ GST_START_TEST (test_still_camera_passes_unchanged)
 
 GST_END_TEST;
 
-GST_START_TEST (test_default_zoom_covers_every_correction)
+/* The output pixels of frame `out` (luma) that its correction and zoom
+ * leave with no input pixel, more than a pixel inside the uncovered area. */
+static std::vector < cv::Point >
+uncovered_pixels (GstBuffer * out, const cv::Size & size)
+{
+  stableflow::Similarity c;
+  c.dx = figure (out, "correction-dx");
+  c.dy = figure (out, "correction-dy");
+  c.angle = figure (out, "correction-angle") * G_PI / 180.0;
+  const cv::Matx23d m = stableflow::plane_warp_matrix (c, figure (out,
+          "zoom"), size, size);
+  cv::Matx23d inverse;
+  cv::invertAffineTransform (m, inverse);
+  std::vector < cv::Point > points;
+  for (int y = 0; y < size.height; y += 2)
+    for (int x = 0; x < size.width; x += 2) {
+      const double sx = inverse (0, 0) * x + inverse (0, 1) * y + inverse (0, 2);
+      const double sy = inverse (1, 0) * x + inverse (1, 1) * y + inverse (1, 2);
+      if (sx < -1.5 || sy < -1.5 || sx > size.width + 0.5
+          || sy > size.height + 0.5)
+        points.push_back (cv::Point (x, y));
+    }
+  return points;
+}
+
+GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
+{
+  /* Shake of 8 px RMS and 1.5 degrees: more than a zoom of 1.075 covers. */
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 180);
+  GstHarness *h = harness_for (&info);
+  stableflow::ShakeSettings shake;
+  shake.seed = 4;
+  shake.translation = 8.0;
+  shake.rotation = 1.5;
+  const stableflow::ShakeGenerator generator (shake);
+  Pictures p;
+  for (guint i = 0; i < 90; ++i)
+    p.push_back (view_of (scene (), generator.at (i / FPS), &info));
+  std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
+  fail_unless_equals_int (out.size (), 90);
+  guint filled_frames = 0;
+  cv::Mat previous = luma_of (out[0], &info);
+  for (guint i = 1; i < out.size (); ++i) {
+    const cv::Mat luma = luma_of (out[i], &info);
+    fail_unless (figure (out[i], "zoom") <= stableflow::kFillZoomCeiling +
+        1e-9, "frame %u: zoom %.4f", i, figure (out[i], "zoom"));
+    const std::vector < cv::Point > holes = uncovered_pixels (out[i],
+        cv::Size (320, 180));
+    if (!holes.empty ()) {
+      ++filled_frames;
+      fail_unless (figure (out[i], "uncovered") > 0.0, "frame %u", i);
+      /* What the previous output showed there, not black, not the edge. */
+      for (const cv::Point & q:holes)
+        fail_unless_equals_int (luma.at < guint8 > (q), previous.at < guint8 >
+            (q));
+    }
+    previous = luma;
+  }
+  GST_INFO ("%u of %u frames had pixels filled", filled_frames,
+      (guint) out.size ());
+  fail_unless (filled_frames > 5, "the test's shake uncovers too little: %u "
+      "frames", filled_frames);
+  unref_all (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_the_zoom_covers_every_correction)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 320, 180);
-  GstHarness *h = harness_for (&info);
+  GstHarness *h = harness_for (&info, "border=zoom");
   Pictures p;
   for (guint i = 0; i < 60; ++i) {
     stableflow::Similarity camera = shake_at (i);
@@ -1270,6 +1339,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
     {"tripod", "true", "false"},
     {"border", "black", "replicate"},
     {"border", "crop", "black"},
+    {"border", "fill", "zoom"},
     {"max-angle", "0", "45"},
     {"analysis-width", "0", "64"},
     {"max-features", "10", "5000"},
@@ -1461,7 +1531,8 @@ stableflow_suite (void)
   tcase_add_test (tc, test_out_of_range_values_are_refused);
   tcase_add_test (tc, test_still_camera_passes_unchanged);
   tcase_add_test (tc, test_the_tripod_mode_holds_a_swaying_mast_still);
-  tcase_add_test (tc, test_default_zoom_covers_every_correction);
+  tcase_add_test (tc, test_the_zoom_covers_every_correction);
+  tcase_add_test (tc, test_the_default_fills_what_the_zoom_leaves_uncovered);
 
   /* check runs no test, and passes, for a case name it does not know: a
    * case renamed here but not in meson.build would go unseen. */
