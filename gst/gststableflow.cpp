@@ -13,9 +13,12 @@
  * window ahead (and pulled onto a stiffer spring, `k-follow`, while it lags
  * behind a pan by more than the shake), and each frame is warped by the
  * difference between the virtual camera and the measured path, with a zoom
- * just large enough to hide the borders.  Output lags input by (window - 1) / 2 frames, which the element
- * reports in the LATENCY query; every input frame comes out once, in order,
- * with its own timestamps.
+ * that grows only as much as the correction needs, up to 1.075; what a
+ * larger correction uncovers keeps what the previous output frame showed
+ * there (`border`).  `tripod` holds a fixed camera's view still instead.
+ * Output lags input by (window - 1) / 2 frames, which the element reports
+ * in the LATENCY query; every input frame comes out once, in order, with
+ * its own timestamps.
  *
  * ## Example launch lines
  * |[
