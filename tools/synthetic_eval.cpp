@@ -76,12 +76,12 @@ int main(int argc, char** argv) {
   s.analysis_width =
       static_cast<int>(o.num("analysis-width", s.analysis_width));
   s.max_features = static_cast<int>(o.num("max-features", s.max_features));
-  const std::string border = o.str("border", "zoom");
-  s.border = border == "black"       ? BorderMode::kBlack
-             : border == "replicate" ? BorderMode::kReplicate
-             : border == "fill"      ? BorderMode::kFill
-             : border == "crop"      ? BorderMode::kCrop
-                                     : BorderMode::kZoom;
+  const std::string border = o.str("border", "");
+  if (border == "black") s.border = BorderMode::kBlack;
+  if (border == "replicate") s.border = BorderMode::kReplicate;
+  if (border == "fill") s.border = BorderMode::kFill;
+  if (border == "crop") s.border = BorderMode::kCrop;
+  if (border == "zoom") s.border = BorderMode::kZoom;
   const std::string model = o.str("model", "rigid");
   s.model = model == "translation"  ? MotionModel::kTranslation
             : model == "similarity" ? MotionModel::kSimilarity
