@@ -653,11 +653,15 @@ gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
           cv::Mat dst = stableflow_gst::plane_view (out, p);
           const cv::Matx23d m = stableflow::plane_warp_matrix (r.correction,
               r.zoom, frame_size, src.size ());
-          if (mode == stableflow::BorderMode::kFill)
-            st->fill.warp (p, src, dst, m, r.scene_cut);
-          else
+          if (mode == stableflow::BorderMode::kFill) {
+            st->fill.warp (p, src, dst, m, r.scene_cut || r.discontinuous);
+          } else {
+            /* Another border: what fill kept would be stale if it came
+             * back. */
+            st->fill.reset ();
             stableflow::warp_plane (src, dst, m, mode,
                 stableflow_gst::black_fill (in->info.finfo, p));
+          }
         }
       });
   return warped ? GST_FLOW_OK : GST_FLOW_ERROR;
@@ -994,10 +998,11 @@ gst_stableflow_class_init (GstStableflowClass * klass)
   g_object_class_install_property (gobject_class, PROP_TRIPOD,
       g_param_spec_boolean ("tripod", "Tripod",
           "For a fixed camera (a mast, a tripod): hold the view still "
-          "instead of following the camera, removing sway as slow as 0.2 Hz "
-          "along with the shake, and follow only a lasting change of aim "
-          "(within about 10 s). k, k-rotation, k-follow and damping are "
-          "not used while it is on", DEFAULT_TRIPOD, playing));
+          "instead of following the camera, removing slow sway along with "
+          "the shake (97% of it at 0.5 Hz, 84% at 0.2 Hz), and follow only "
+          "a lasting change of aim (within about 10 s). k, k-rotation, "
+          "k-follow and damping are not used while it is on",
+          DEFAULT_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
           "Frames in the Gaussian pass (odd; an even value is rounded "

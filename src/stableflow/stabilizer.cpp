@@ -77,6 +77,7 @@ void Stabilizer::push(const AnalysisInput& input,
                       std::optional<double> timestamp, bool discontinuous) {
   FrameResult r;
   r.index = next_index_++;
+  r.discontinuous = discontinuous;
 
   const auto start = std::chrono::steady_clock::now();
   const double factor =

@@ -69,6 +69,7 @@ struct FrameResult {
                              // input pixel (black, replicated or filled)
   double step_seconds = 0.0;  // time since the previous frame (frame clock)
   bool scene_cut = false;    // a new scene starts here: the path restarts
+  bool discontinuous = false;  // pushed as not following the frame before
   double estimate_seconds = 0.0;  // wall time spent estimating this frame
   double smooth_seconds = 0.0;    // wall time of both smoothing passes
 };

@@ -45,27 +45,6 @@ void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
                  border, fill);
 }
 
-double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
-  if (is_identity(forward) || size.width <= 0 || size.height <= 0) return 0.0;
-  // The input's outline mapped into the output, intersected with the
-  // output's: both convex, so the covered area is exact.
-  const float w = static_cast<float>(size.width), h = static_cast<float>(size.height);
-  const std::vector<cv::Point2f> frame = {{0, 0}, {w, 0}, {w, h}, {0, h}};
-  std::vector<cv::Point2f> mapped;
-  for (const cv::Point2f& p : frame) {
-    // Pixel centres are at integers: a pixel's area reaches half a pixel
-    // out, the same on both sides of the map.
-    const double x = p.x - 0.5, y = p.y - 0.5;
-    mapped.emplace_back(
-        static_cast<float>(forward(0, 0) * x + forward(0, 1) * y + forward(0, 2) + 0.5),
-        static_cast<float>(forward(1, 0) * x + forward(1, 1) * y + forward(1, 2) + 0.5));
-  }
-  std::vector<cv::Point2f> common;
-  const double covered = cv::intersectConvexConvex(frame, mapped, common);
-  if (!std::isfinite(covered)) return 1.0;
-  return std::clamp(1.0 - covered / (static_cast<double>(w) * h), 0.0, 1.0);
-}
-
 namespace {
 
 // Whether every output pixel of a plane of `size` maps back inside the
@@ -84,12 +63,63 @@ bool covers(const cv::Matx23d& forward, const cv::Size& size) {
   return true;
 }
 
+// The part of `polygon` (convex, in order) on the side of the line
+// a x + b y <= c (Sutherland-Hodgman, one edge).
+std::vector<cv::Point2d> clip(const std::vector<cv::Point2d>& polygon, double a,
+                              double b, double c) {
+  std::vector<cv::Point2d> out;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const cv::Point2d& p = polygon[i];
+    const cv::Point2d& q = polygon[(i + 1) % polygon.size()];
+    const double fp = a * p.x + b * p.y - c, fq = a * q.x + b * q.y - c;
+    if (fp <= 0) out.push_back(p);
+    if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0))
+      out.push_back(p + (q - p) * (fp / (fp - fq)));
+  }
+  return out;
+}
+
+double area(const std::vector<cv::Point2d>& polygon) {
+  double twice = 0.0;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const cv::Point2d& p = polygon[i];
+    const cv::Point2d& q = polygon[(i + 1) % polygon.size()];
+    twice += p.x * q.y - q.x * p.y;
+  }
+  return 0.5 * std::fabs(twice);
+}
+
 }  // namespace
+
+double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
+  if (size.width <= 0 || size.height <= 0) return 0.0;
+  if (is_identity(forward) || covers(forward, size)) return 0.0;
+  // The input's outline (pixel areas reach half a pixel past the centres)
+  // mapped into the output, clipped to the output's outline: the covered
+  // area, exact for an affine map.
+  const double w = size.width - 0.5, h = size.height - 0.5;
+  std::vector<cv::Point2d> polygon;
+  for (const cv::Point2d p : {cv::Point2d(-0.5, -0.5), cv::Point2d(w, -0.5),
+                              cv::Point2d(w, h), cv::Point2d(-0.5, h)})
+    polygon.emplace_back(
+        forward(0, 0) * p.x + forward(0, 1) * p.y + forward(0, 2),
+        forward(1, 0) * p.x + forward(1, 1) * p.y + forward(1, 2));
+  polygon = clip(polygon, -1, 0, 0.5);  // x >= -0.5
+  polygon = clip(polygon, 1, 0, w);     // x <= w
+  polygon = clip(polygon, 0, -1, 0.5);  // y >= -0.5
+  polygon = clip(polygon, 0, 1, h);     // y <= h
+  const double covered = area(polygon);
+  if (!std::isfinite(covered)) return 1.0;
+  return std::clamp(1.0 - covered / (static_cast<double>(size.width) * size.height),
+                    0.0, 1.0);
+}
 
 void PreviousFrameFill::warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
                              const cv::Matx23d& forward, bool restart) {
-  if (restart) previous_.clear();
   if (previous_.size() <= plane) previous_.resize(plane + 1);
+  // Each plane forgets its own past only: the others of this frame may
+  // have been warped already.
+  if (restart) previous_[plane].release();
   cv::Mat& previous = previous_[plane];
   const bool have_previous = previous.size() == dst.size() &&
                              previous.type() == dst.type();

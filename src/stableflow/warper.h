@@ -39,7 +39,7 @@ double uncovered_share(const cv::Matx23d& forward, const cv::Size& size);
 class PreviousFrameFill {
  public:
   // Warps src into dst, plane `plane` of the frame; `restart` (a scene
-  // cut, a seek) forgets what the planes showed before.
+  // cut, a gap in the stream) forgets what the plane showed before.
   void warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
             const cv::Matx23d& forward, bool restart);
   void reset() { previous_.clear(); }

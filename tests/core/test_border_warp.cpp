@@ -184,12 +184,29 @@ TEST(uncovered_share_is_the_part_of_the_output_with_no_input) {
   c.dx = 64;  // a tenth of the width uncovered on the left
   CHECK_NEAR(uncovered_share(plane_warp_matrix(c, 1.0, size, size), size), 0.1,
              0.02);
-  // The zoom that correction needs covers it again.
-  const double z = needed_zoom(c, 640, 360, 2.0);
-  CHECK(uncovered_share(plane_warp_matrix(c, z + 1e-3, size, size), size) < 0.01);
-  // Extreme shapes stay within the warp's limits.
-  const cv::Size thin(32766, 2);
-  CHECK(uncovered_share(plane_warp_matrix(c, 1.0, thin, thin), thin) < 0.05);
+  // The zoom a correction needs covers it, exactly at that zoom too, where
+  // the warped outline touches the frame's.
+  cv::RNG rng(7);
+  for (int i = 0; i < 2000; ++i) {
+    Similarity r;
+    r.dx = rng.uniform(-40.0, 40.0);
+    r.dy = rng.uniform(-25.0, 25.0);
+    r.angle = rng.uniform(-0.05, 0.05);
+    const double z = needed_zoom(r, 640, 360, 2.0);
+    const double u = uncovered_share(plane_warp_matrix(r, z, size, size), size);
+    CHECK_LT(u, 1e-3);
+    if (u >= 1e-3) break;  // one report is enough
+  }
+  Similarity tiny;
+  tiny.dx = 1e-5;
+  CHECK_LT(uncovered_share(plane_warp_matrix(tiny, 1.0, size, size), size), 1e-4);
+  // A small rotation a about the centre uncovers a thin triangle along
+  // each half of each side: (w^2 + h^2) a / 4 in all, 2.04% of a 640x360
+  // frame at 2 degrees.
+  Similarity turned;
+  turned.angle = 2.0 * 3.14159265358979 / 180.0;
+  const double u = uncovered_share(plane_warp_matrix(turned, 1.0, size, size), size);
+  CHECK_NEAR(u, (640.0 * 640 + 360.0 * 360) * turned.angle / (4 * 640 * 360), 0.001);
 }
 
 TEST(fill_keeps_the_previous_output_where_the_correction_uncovers) {
@@ -213,11 +230,56 @@ TEST(fill_keeps_the_previous_output_where_the_correction_uncovers) {
   // After a restart (a scene cut) the old picture is not used.
   fill.warp(0, second, out, plane_warp_matrix(moved, 1.0, size, size), true);
   CHECK(cv::norm(out.colRange(0, 5), first.colRange(0, 5), cv::NORM_INF) > 0);
-  // Each plane has its own history; a plane of another size starts afresh.
-  cv::Mat chroma(30, 40, CV_8U, cv::Scalar(128)), chroma_out(30, 40, CV_8U);
-  fill.warp(1, chroma, chroma_out,
-            plane_warp_matrix(moved, 1.0, size, chroma.size()), false);
-  CHECK(cv::norm(chroma_out, chroma, cv::NORM_INF) == 0);  // replicated flat
+  // A plane of another size starts afresh (a flat picture replicated stays
+  // flat, where a fill from the old plane would not).
+  cv::Mat smaller(30, 40, CV_8U, cv::Scalar(128)), smaller_out(30, 40, CV_8U);
+  fill.warp(0, smaller, smaller_out,
+            plane_warp_matrix(moved, 1.0, size, smaller.size()), false);
+  CHECK(cv::norm(smaller_out, smaller, cv::NORM_INF) == 0);
+}
+
+TEST(fill_restarts_each_plane_on_its_own) {
+  // Two planes (luma and a chroma plane) through a restart: the frame of
+  // the restart becomes both planes' history, whichever plane comes last.
+  const cv::Size luma(80, 60), chroma(40, 30);
+  cv::Mat a0(luma, CV_8U, cv::Scalar(10)), a1(chroma, CV_8U, cv::Scalar(20));
+  cv::Mat b0(luma, CV_8U, cv::Scalar(30)), b1(chroma, CV_8U, cv::Scalar(40));
+  cv::Mat c0(luma, CV_8U, cv::Scalar(50)), c1(chroma, CV_8U, cv::Scalar(60));
+  cv::Mat out0(luma, CV_8U), out1(chroma, CV_8U);
+  PreviousFrameFill fill;
+  Similarity still, moved;
+  moved.dx = 8;
+  auto frame = [&](const cv::Mat& p0, const cv::Mat& p1, const Similarity& c,
+                   bool restart) {
+    fill.warp(0, p0, out0, plane_warp_matrix(c, 1.0, luma, luma), restart);
+    fill.warp(1, p1, out1, plane_warp_matrix(c, 1.0, luma, chroma), restart);
+  };
+  frame(a0, a1, still, false);
+  frame(b0, b1, still, true);  // a cut: b is the new scene
+  frame(c0, c1, moved, false);
+  // The uncovered left columns show b in both planes.
+  CHECK(out0.at<unsigned char>(30, 2) == 30);
+  CHECK(out1.at<unsigned char>(15, 1) == 40);
+  CHECK(out0.at<unsigned char>(30, 40) == 50);
+}
+
+TEST(fill_handles_the_largest_and_smallest_planes) {
+  // Sides up to 32766 pixels (the element's limit) and down to one pixel:
+  // no exception from OpenCV, every pixel written.
+  Similarity moved;
+  moved.dx = 3;
+  moved.angle = 0.01;
+  for (const cv::Size size : {cv::Size(32766, 2), cv::Size(2, 32766),
+                              cv::Size(32764, 3), cv::Size(1, 1), cv::Size(1, 5),
+                              cv::Size(3, 1)}) {
+    cv::Mat src(size, CV_8U, cv::Scalar(90)), dst(size, CV_8U);
+    PreviousFrameFill fill;
+    for (int i = 0; i < 3; ++i) {
+      dst.setTo(0);
+      fill.warp(0, src, dst, plane_warp_matrix(moved, 1.0, size, size), false);
+      CHECK(cv::countNonZero(dst) == static_cast<int>(dst.total()));
+    }
+  }
 }
 
 TEST(shake_is_repeatable_and_has_the_asked_rms) {

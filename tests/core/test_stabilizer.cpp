@@ -258,7 +258,7 @@ TEST(turning_the_tripod_mode_on_and_off_while_playing_moves_nothing_abruptly) {
   const double behind_at_off = behind(113), behind_after = behind(frames - 1);
   std::printf("  tripod on: step changes by %.3f px at most, slows to %.2f; "
               "off: %.2f px behind, steps up to %.2f px, %.2f px behind "
-              "2.7 s after\n",
+              "3.2 s after\n",
               worst_change, slowest, behind_at_off, largest_step, behind_after);
   // Measured 0.115 px: the 0.67 px step is taken away over about 2 s.
   CHECK_LT(worst_change, 0.15);

@@ -843,10 +843,11 @@ uncovered_pixels (GstBuffer * out, const cv::Size & size)
   return points;
 }
 
-GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
+static void
+check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format)
 {
   /* Shake of 8 px RMS and 1.5 degrees: more than a zoom of 1.075 covers. */
-  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 180);
+  GstVideoInfo info = video_info (format, 320, 180);
   GstHarness *h = harness_for (&info);
   stableflow::ShakeSettings shake;
   shake.seed = 4;
@@ -882,6 +883,12 @@ GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
       "frames", filled_frames);
   unref_all (out);
   gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
+{
+  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_GRAY8);
+  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420);
 }
 
 GST_END_TEST;
