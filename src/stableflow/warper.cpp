@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace stableflow {
 
@@ -114,6 +115,36 @@ double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
                     0.0, 1.0);
 }
 
+namespace {
+
+// On output row y, the columns [first, last] whose source, under the
+// inverse map, lies within half a pixel of the input (where the replicated
+// edge is the input itself); first > last when there are none.
+void covered_columns(const cv::Matx23d& inverse, int y, const cv::Size& input,
+                     int width, int& first, int& last) {
+  double lo = -0.5, hi = width - 0.5;  // in output x, narrowed below
+  // Each source coordinate s = a x + b (a, b for this row) within
+  // [-0.5, side - 0.5] bounds x on one side or both.
+  auto narrow = [&](double a, double b, double side) {
+    const double from = -0.5 - b, to = side - 0.5 - b;
+    if (std::fabs(a) < 1e-12) {
+      if (from > 0.0 || to < 0.0) hi = lo - 1.0;  // the whole row is out
+      return;
+    }
+    const double x0 = from / a, x1 = to / a;
+    lo = std::max(lo, std::min(x0, x1));
+    hi = std::min(hi, std::max(x0, x1));
+  };
+  narrow(inverse(0, 0), inverse(0, 1) * y + inverse(0, 2), input.width);
+  narrow(inverse(1, 0), inverse(1, 1) * y + inverse(1, 2), input.height);
+  first = static_cast<int>(std::ceil(lo));
+  last = static_cast<int>(std::floor(hi));
+  first = std::max(first, 0);
+  last = std::min(last, width - 1);
+}
+
+}  // namespace
+
 void PreviousFrameFill::warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
                              const cv::Matx23d& forward, bool restart) {
   if (previous_.size() <= plane) previous_.resize(plane + 1);
@@ -123,23 +154,28 @@ void PreviousFrameFill::warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
   cv::Mat& previous = previous_[plane];
   const bool have_previous = previous.size() == dst.size() &&
                              previous.type() == dst.type();
-  // OpenCV's warp takes sides under 32767 pixels, the widened input too.
-  const bool fits = std::max(src.cols, src.rows) + 2 < 32767;
-  if (!have_previous || !fits || covers(forward, src.size())) {
-    warp_plane(src, dst, forward, BorderMode::kReplicate, cv::Scalar());
-  } else {
-    // Transparent: output pixels whose source lies outside the input keep
-    // what dst holds, the previous output.  A bilinear sample needs its
-    // neighbour too, so the input's last row and column would count as
-    // outside and go stale: the input is widened by one replicated pixel
-    // each side (and the map shifted to match).
-    cv::copyMakeBorder(src, padded_, 1, 1, 1, 1, cv::BORDER_REPLICATE);
-    cv::Matx23d shifted = forward;
-    shifted(0, 2) -= forward(0, 0) + forward(0, 1);
-    shifted(1, 2) -= forward(1, 0) + forward(1, 1);
-    previous.copyTo(dst);
-    cv::warpAffine(padded_, dst, cv::Mat(shifted), dst.size(),
-                   cv::INTER_LINEAR, cv::BORDER_TRANSPARENT);
+  // The warp of `zoom`, edge replicated; then, where the input does not
+  // reach, the previous output's pixels, copied row by row (the covered
+  // part of a row is one interval: the map is affine).
+  warp_plane(src, dst, forward, BorderMode::kReplicate, cv::Scalar());
+  if (have_previous && !covers(forward, src.size())) {
+    cv::Matx23d inverse;
+    cv::invertAffineTransform(forward, inverse);
+    const size_t pixel = dst.elemSize();
+    for (int y = 0; y < dst.rows; ++y) {
+      int first, last;
+      covered_columns(inverse, y, src.size(), dst.cols, first, last);
+      unsigned char* out = dst.ptr(y);
+      const unsigned char* old = previous.ptr(y);
+      if (first > last) {
+        std::memcpy(out, old, dst.cols * pixel);
+        continue;
+      }
+      if (first > 0) std::memcpy(out, old, first * pixel);
+      if (last < dst.cols - 1)
+        std::memcpy(out + (last + 1) * pixel, old + (last + 1) * pixel,
+                    (dst.cols - 1 - last) * pixel);
+    }
   }
   dst.copyTo(previous);
 }

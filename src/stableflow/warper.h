@@ -46,7 +46,6 @@ class PreviousFrameFill {
 
  private:
   std::vector<cv::Mat> previous_;  // the last output, per plane
-  cv::Mat padded_;                 // scratch: the input with a 1 px edge
 };
 
 }  // namespace stableflow
