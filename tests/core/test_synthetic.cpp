@@ -2,6 +2,8 @@
 // shake (1-12 Hz, peaks of 15 px and 1.5 degrees at 640x360) over a slow,
 // eased pan.  At least 75% of the jitter must go, no frame may be lost, and
 // the pan must be followed.
+#include <utility>
+
 #include "check.h"
 #include "stableflow/synthetic_eval.h"
 
@@ -121,19 +123,30 @@ TEST(a_large_moving_object_keeps_the_shake_removed) {
   CHECK_LT(b.drift_max_px, a.drift_max_px + 0.5);
 }
 
+namespace {
+
+// A fixed camera shaken in the band [low_hz, high_hz] with the benchmark's
+// peaks (15 px, 1.5 degrees), stabilized at the defaults (first) and with
+// the tripod mode (second).
+std::pair<SyntheticScore, SyntheticScore> defaults_and_tripod(double low_hz,
+                                                              double high_hz) {
+  SyntheticClip clip;
+  clip.pan_speed = 0.0;
+  clip.shake.translation = 15.0 / 3;
+  clip.shake.rotation = 1.5 / 3;
+  clip.shake.low_hz = low_hz;
+  clip.shake.high_hz = high_hz;
+  StabilizerSettings tripod;
+  tripod.tripod = true;
+  return {run_synthetic(clip, StabilizerSettings()), run_synthetic(clip, tripod)};
+}
+
+}  // namespace
+
 // A camera on a mast: sway between 0.2 and 1 Hz, which the defaults take
 // for intended motion and follow; the tripod mode holds the view.
 TEST(the_tripod_mode_holds_a_swaying_fixed_camera_still) {
-  SyntheticClip clip;
-  clip.pan_speed = 0.0;
-  clip.shake.translation = 15.0 / 3;  // the benchmark's peak: 15 px, 1.5 deg
-  clip.shake.rotation = 1.5 / 3;
-  clip.shake.low_hz = 0.2;
-  clip.shake.high_hz = 1.0;
-  StabilizerSettings tripod;
-  tripod.tripod = true;
-  const SyntheticScore a = run_synthetic(clip, StabilizerSettings());
-  const SyntheticScore b = run_synthetic(clip, tripod);
+  const auto [a, b] = defaults_and_tripod(0.2, 1.0);
   std::printf("  sway %.2f px slow, %.3f px fast; defaults %.2f px and "
               "%.3f px left, tripod %.2f and %.3f\n",
               a.wander_in_px, a.jitter_in_px, a.wander_out_px, a.jitter_out_px,
@@ -150,14 +163,7 @@ TEST(the_tripod_mode_holds_a_swaying_fixed_camera_still) {
 
 // On hand shake over a fixed camera the tripod mode is at least as steady.
 TEST(the_tripod_mode_keeps_hand_shake_removed) {
-  SyntheticClip clip;
-  clip.pan_speed = 0.0;
-  clip.shake.translation = 15.0 / 3;
-  clip.shake.rotation = 1.5 / 3;
-  StabilizerSettings tripod;
-  tripod.tripod = true;
-  const SyntheticScore a = run_synthetic(clip, StabilizerSettings());
-  const SyntheticScore b = run_synthetic(clip, tripod);
+  const auto [a, b] = defaults_and_tripod(1.0, 12.0);
   std::printf("  still hand shake: %.3f px and %.4f deg left by the "
               "defaults, %.3f and %.4f by the tripod\n",
               a.jitter_out_px, a.jitter_out_deg, b.jitter_out_px,
