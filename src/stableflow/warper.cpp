@@ -48,20 +48,30 @@ void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
 
 namespace {
 
-// Whether every output pixel of a plane of `size` maps back inside the
-// input: the four corners do (the map is affine).
-bool covers(const cv::Matx23d& forward, const cv::Size& size) {
+// A pixel counts as covered when its source, under the inverse map, lies
+// within half a pixel of the input's pixel centres: there the replicated
+// edge is the input itself.  The one criterion of uncovered_share and of
+// fill.
+bool source_inside(const cv::Matx23d& inverse, double x, double y,
+                   const cv::Size& input) {
+  const double sx = inverse(0, 0) * x + inverse(0, 1) * y + inverse(0, 2);
+  const double sy = inverse(1, 0) * x + inverse(1, 1) * y + inverse(1, 2);
+  return sx >= -0.5 && sx <= input.width - 0.5 && sy >= -0.5 &&
+         sy <= input.height - 0.5;
+}
+
+// Whether every pixel of an output of `size` is covered: its four corners
+// are (the map is affine).
+bool covers(const cv::Matx23d& inverse, const cv::Size& size) {
+  const double w = size.width - 1.0, h = size.height - 1.0;
+  return source_inside(inverse, 0, 0, size) && source_inside(inverse, w, 0, size) &&
+         source_inside(inverse, 0, h, size) && source_inside(inverse, w, h, size);
+}
+
+cv::Matx23d inverse_of(const cv::Matx23d& forward) {
   cv::Matx23d inverse;
   cv::invertAffineTransform(forward, inverse);
-  const double w = size.width - 1.0, h = size.height - 1.0;
-  for (const cv::Point2d q : {cv::Point2d(0, 0), cv::Point2d(w, 0),
-                              cv::Point2d(0, h), cv::Point2d(w, h)}) {
-    const double x = inverse(0, 0) * q.x + inverse(0, 1) * q.y + inverse(0, 2);
-    const double y = inverse(1, 0) * q.x + inverse(1, 1) * q.y + inverse(1, 2);
-    if (!(x >= -1e-6 && x <= w + 1e-6 && y >= -1e-6 && y <= h + 1e-6))
-      return false;
-  }
-  return true;
+  return inverse;
 }
 
 // The part of `polygon` (convex, in order) on the side of the line
@@ -94,7 +104,7 @@ double area(const std::vector<cv::Point2d>& polygon) {
 
 double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
   if (size.width <= 0 || size.height <= 0) return 0.0;
-  if (is_identity(forward) || covers(forward, size)) return 0.0;
+  if (is_identity(forward) || covers(inverse_of(forward), size)) return 0.0;
   // The input's outline (pixel areas reach half a pixel past the centres)
   // mapped into the output, clipped to the output's outline: the covered
   // area, exact for an affine map.
@@ -117,9 +127,8 @@ double uncovered_share(const cv::Matx23d& forward, const cv::Size& size) {
 
 namespace {
 
-// On output row y, the columns [first, last] whose source, under the
-// inverse map, lies within half a pixel of the input (where the replicated
-// edge is the input itself); first > last when there are none.
+// On output row y, the columns [first, last] that are covered (as
+// source_inside says, solved for x); first > last when there are none.
 void covered_columns(const cv::Matx23d& inverse, int y, const cv::Size& input,
                      int width, int& first, int& last) {
   double lo = -0.5, hi = width - 0.5;  // in output x, narrowed below
@@ -158,9 +167,8 @@ void PreviousFrameFill::warp(size_t plane, const cv::Mat& src, cv::Mat& dst,
   // reach, the previous output's pixels, copied row by row (the covered
   // part of a row is one interval: the map is affine).
   warp_plane(src, dst, forward, BorderMode::kReplicate, cv::Scalar());
-  if (have_previous && !covers(forward, src.size())) {
-    cv::Matx23d inverse;
-    cv::invertAffineTransform(forward, inverse);
+  const cv::Matx23d inverse = inverse_of(forward);
+  if (have_previous && !covers(inverse, src.size())) {
     const size_t pixel = dst.elemSize();
     for (int y = 0; y < dst.rows; ++y) {
       int first, last;
