@@ -5,6 +5,7 @@ core_sources = files(
   'stableflow/gaussian_window.cpp',
   'stableflow/motion_estimator.cpp',
   'stableflow/noise.cpp',
+  'stableflow/path_planner.cpp',
   'stableflow/scene_cut.cpp',
   'stableflow/shake.cpp',
   'stableflow/spring_damper.cpp',

@@ -1,0 +1,322 @@
+// The path planner: its quadratic programme solved exactly (against the
+// dense normal equations and the optimality conditions), its crop window
+// inside every frame (against the exact geometry of needed_zoom), and what
+// it does to a path (a pan followed, sway removed) inside the stabilizer.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "check.h"
+#include "stableflow/border.h"
+#include "stableflow/path_planner.h"
+#include "stableflow/stabilizer.h"
+
+using namespace stableflow;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The problem's matrix and right-hand side, written out densely from the
+// objective: sum (F - P)^2 + alpha sum (second differences of past, F)^2.
+void dense_problem(const AxisPlanner::Problem& p, cv::Mat& a, cv::Mat& b) {
+  const int n = static_cast<int>(p.count), past = p.past_count;
+  const int rows = n + past - 2;
+  // D maps the extended vector (past, F) to its second differences.
+  cv::Mat d = cv::Mat::zeros(std::max(rows, 0), n + past, CV_64F);
+  for (int r = 0; r < rows; ++r) {
+    d.at<double>(r, r) = 1.0;
+    d.at<double>(r, r + 1) = -2.0;
+    d.at<double>(r, r + 2) = 1.0;
+  }
+  cv::Mat fixed(past, 1, CV_64F);
+  for (int k = 0; k < past; ++k) fixed.at<double>(k) = p.past[2 - past + k];
+  const cv::Mat d_free = d.colRange(past, n + past);
+  a = cv::Mat::eye(n, n, CV_64F) + p.alpha * d_free.t() * d_free;
+  b = cv::Mat(n, 1, CV_64F);
+  for (int i = 0; i < n; ++i) b.at<double>(i) = p.measured[i];
+  if (past > 0 && rows > 0) b -= p.alpha * d_free.t() * (d.colRange(0, past) * fixed);
+}
+
+struct AxisCase {
+  std::vector<double> measured, lo, hi;
+  AxisPlanner::Problem problem() const {
+    AxisPlanner::Problem p;
+    p.measured = measured.data();
+    p.lo = lo.data();
+    p.hi = hi.data();
+    p.count = measured.size();
+    return p;
+  }
+};
+
+// A shaken random walk of n frames, bounds of +-margin.
+AxisCase shaken_walk(size_t n, double margin, unsigned seed) {
+  std::printf("  seed %u\n", seed);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> step(0.0, 2.0), shake(0.0, 6.0);
+  AxisCase c;
+  double walk = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    walk += step(rng);
+    c.measured.push_back(walk + shake(rng));
+    c.lo.push_back(-margin);
+    c.hi.push_back(margin);
+  }
+  return c;
+}
+
+double max_abs_difference(const std::vector<double>& x, const cv::Mat& y) {
+  double worst = 0.0;
+  for (size_t i = 0; i < x.size(); ++i)
+    worst = std::max(worst, std::fabs(x[i] - y.at<double>(static_cast<int>(i))));
+  return worst;
+}
+
+}  // namespace
+
+TEST(an_unbounded_plan_solves_the_normal_equations) {
+  AxisCase c = shaken_walk(45, 1e6, 7);
+  AxisPlanner::Problem p = c.problem();
+  p.alpha = planner_alpha(0.25, 30.0);
+  p.past[0] = 3.0;
+  p.past[1] = 4.5;
+  p.past_count = 2;
+  std::vector<double> plan;
+  AxisPlanner planner;
+  planner.plan(p, plan);
+  cv::Mat a, b, expected;
+  dense_problem(p, a, b);
+  cv::solve(a, b, expected, cv::DECOMP_SVD);
+  CHECK_LT(max_abs_difference(plan, expected), 1e-6);
+}
+
+TEST(a_bounded_plan_meets_the_optimality_conditions) {
+  // A convex programme's solution is where the gradient A x - b vanishes
+  // on the free frames and pushes outwards on the bounded ones.
+  for (unsigned seed : {1u, 2u, 3u}) {
+    AxisCase c = shaken_walk(60, 4.0, seed);
+    AxisPlanner::Problem p = c.problem();
+    p.alpha = planner_alpha(0.25, 30.0);
+    p.past[1] = c.measured[0];
+    p.past_count = 1;
+    std::vector<double> plan;
+    AxisPlanner planner;
+    planner.plan(p, plan);
+    cv::Mat a, b;
+    dense_problem(p, a, b);
+    cv::Mat x(static_cast<int>(plan.size()), 1, CV_64F, plan.data());
+    const cv::Mat gradient = a * x - b;
+    const double tolerance = 1e-6 * cv::norm(b, cv::NORM_INF);
+    int bounded = 0;
+    for (size_t i = 0; i < plan.size(); ++i) {
+      const double g = gradient.at<double>(static_cast<int>(i));
+      const double correction = plan[i] - c.measured[i];
+      CHECK_LT(correction, c.hi[i] + 1e-9);
+      CHECK_LT(c.lo[i] - 1e-9, correction);
+      if (correction >= c.hi[i] - 1e-9) {
+        CHECK_LT(g, tolerance);
+        ++bounded;
+      } else if (correction <= c.lo[i] + 1e-9) {
+        CHECK_LT(-tolerance, g);
+        ++bounded;
+      } else {
+        CHECK_LT(std::fabs(g), tolerance);
+      }
+    }
+    CHECK_LT(5, bounded);  // the bounds did matter in this case
+  }
+}
+
+TEST(a_warm_start_finds_the_same_plan) {
+  // Planning a frame after its neighbour (warm) or afresh (cold) must agree.
+  AxisCase c = shaken_walk(80, 3.0, 11);
+  AxisPlanner warm;
+  std::vector<double> plan;
+  for (size_t start = 0; start + 40 <= c.measured.size(); ++start) {
+    AxisPlanner::Problem p = c.problem();
+    p.measured += start;
+    p.lo += start;
+    p.hi += start;
+    p.count = 40;
+    p.alpha = planner_alpha(0.25, 30.0);
+    warm.plan(p, plan);
+    AxisPlanner cold;
+    std::vector<double> fresh;
+    cold.plan(p, fresh);
+    double worst = 0.0;
+    for (size_t i = 0; i < plan.size(); ++i)
+      worst = std::max(worst, std::fabs(plan[i] - fresh[i]));
+    CHECK_LT(worst, 1e-7);
+  }
+}
+
+TEST(the_cutoff_halves_a_sway_at_that_frequency) {
+  // Unbounded, the plan is a low-pass: a sine at the cut-off comes out at
+  // half its amplitude, one at four times the cut-off nearly gone.
+  const double rate = 30.0, cutoff = 0.5;
+  for (double f : {cutoff, 4 * cutoff}) {
+    AxisCase c;
+    for (int i = 0; i < 600; ++i) {
+      c.measured.push_back(10.0 * std::sin(2 * kPi * f * i / rate));
+      c.lo.push_back(-1e6);
+      c.hi.push_back(1e6);
+    }
+    AxisPlanner::Problem p = c.problem();
+    p.alpha = planner_alpha(cutoff, rate);
+    std::vector<double> plan;
+    AxisPlanner planner;
+    planner.plan(p, plan);
+    double peak = 0.0;  // away from both ends
+    for (int i = 200; i < 400; ++i) peak = std::max(peak, std::fabs(plan[i]));
+    const double w = 2 * std::sin(kPi * f / rate);
+    const double expected = 10.0 / (1.0 + p.alpha * w * w * w * w);
+    CHECK_LT(std::fabs(peak - expected), 0.05);
+    if (f == cutoff) CHECK_LT(std::fabs(peak - 5.0), 0.05);
+  }
+}
+
+TEST(a_steady_pan_is_followed_exactly) {
+  AxisCase c;
+  for (int i = 0; i < 60; ++i) {
+    c.measured.push_back(2.5 * i + 7.0);
+    c.lo.push_back(-5.0);
+    c.hi.push_back(5.0);
+  }
+  AxisPlanner::Problem p = c.problem();
+  p.alpha = planner_alpha(0.25, 30.0);
+  p.past[0] = 2.0;  // the pan, two and one frames before
+  p.past[1] = 4.5;
+  p.past_count = 2;
+  std::vector<double> plan;
+  AxisPlanner planner;
+  planner.plan(p, plan);
+  for (size_t i = 0; i < plan.size(); ++i)
+    CHECK_LT(std::fabs(plan[i] - c.measured[i]), 1e-6);
+}
+
+TEST(the_crop_window_stays_inside_every_frame) {
+  // Rotation and translation together, through the exact zoom a
+  // correction needs (border.h), which knows nothing of the planner.
+  std::printf("  seed 5\n");
+  std::mt19937 rng(5);
+  std::normal_distribution<double> px(0.0, 15.0), rad(0.0, 0.02);
+  const int width = 640, height = 360;
+  PathPlanner planner(width, height);
+  PlannerSettings s;
+  s.crop = 0.12;
+  s.max_angle = 2.0 * kPi / 180.0;
+  const double ceiling = PathPlanner::crop_zoom(s.crop);
+  std::vector<Similarity> measured, past;
+  for (int i = 0; i < 300; ++i) {
+    Similarity m;
+    m.dx = px(rng) + 40.0 * std::sin(i / 9.0);
+    m.dy = px(rng);
+    m.angle = rad(rng) + 0.03 * std::sin(i / 13.0);
+    measured.push_back(m);
+  }
+  double worst = 1.0;
+  for (size_t i = 0; i + 60 <= measured.size(); ++i) {
+    const std::vector<Similarity> window(measured.begin() + i,
+                                         measured.begin() + i + 60);
+    const Similarity f = planner.plan(window, past, 30.0, s)[0];
+    past.push_back(f);
+    worst = std::max(worst, needed_zoom(f - window[0], width, height, 10.0));
+  }
+  std::printf("  largest zoom needed %.4f, allowed %.4f\n", worst, ceiling);
+  CHECK_LT(worst, ceiling + 1e-9);
+  CHECK_LT(1.0 + 0.5 * (ceiling - 1.0), worst);  // the margin was used
+}
+
+namespace {
+
+// Replays a list of motions instead of looking at pixels.
+class ScriptedEstimator final : public MotionEstimator {
+ public:
+  explicit ScriptedEstimator(std::vector<Similarity> motions)
+      : motions_(std::move(motions)) {}
+  MotionEstimate estimate(const cv::Mat&) override {
+    MotionEstimate e;
+    if (next_ > 0 && next_ < motions_.size()) {
+      e.motion = motions_[next_];
+      e.valid = true;
+      e.inliers = 100;
+    }
+    ++next_;
+    return e;
+  }
+  void reset() override { next_ = 0; }
+
+ private:
+  std::vector<Similarity> motions_;
+  size_t next_ = 0;
+};
+
+// The output's path (measured + correction) of a 640x360 stream at 30 fps
+// whose camera path is `path(t)` in x, planned over `window` frames.
+std::vector<double> planned_output(double (*path)(double), int frames,
+                                   int window, size_t* out_count) {
+  std::vector<Similarity> motions(frames);
+  for (int i = 1; i < frames; ++i)
+    motions[i].dx = path(i / 30.0) - path((i - 1) / 30.0);
+  StabilizerSettings s;
+  s.smoother = Smoother::kPlan;
+  s.window = window;
+  s.border = BorderMode::kZoom;
+  Stabilizer stab(640, 360, s,
+                  std::make_unique<ScriptedEstimator>(std::move(motions)));
+  static const cv::Mat frame(36, 64, CV_8U, cv::Scalar(0));
+  std::vector<double> out;
+  auto take = [&](const FrameResult& r) {
+    out.push_back(r.measured_path.dx + r.correction.dx);
+  };
+  for (int i = 0; i < frames; ++i) {
+    stab.push({frame, PixelOrder::kGray}, i / 30.0);
+    if (i < (window - 1) / 2) CHECK(!stab.pop().has_value());
+    while (auto r = stab.pop()) take(*r);
+  }
+  while (auto r = stab.pop(true)) take(*r);
+  *out_count = out.size();
+  return out;
+}
+
+// RMS of a path minus its centred 1 s moving average, its first and last
+// second left out.
+double high_pass_rms(const std::vector<double>& v) {
+  double sum = 0.0;
+  int count = 0;
+  for (size_t i = 30; i + 30 < v.size(); ++i) {
+    double mean = 0.0;
+    for (size_t j = i - 15; j <= i + 15; ++j) mean += v[j];
+    mean /= 31.0;
+    sum += (v[i] - mean) * (v[i] - mean);
+    ++count;
+  }
+  return std::sqrt(sum / std::max(count, 1));
+}
+
+double walking_sway(double t) { return 6.0 * std::sin(2 * kPi * 1.1 * t); }
+double pan_with_sway(double t) { return 40.0 * t + walking_sway(t); }
+
+}  // namespace
+
+TEST(a_walking_sway_within_the_crop_is_removed) {
+  // 6 px at 1.1 Hz on a 640 px frame: inside the 48 px margin of crop=0.15.
+  const int frames = 300;
+  for (auto path : {walking_sway, pan_with_sway}) {
+    size_t count = 0;
+    const std::vector<double> out = planned_output(path, frames, 121, &count);
+    CHECK(count == static_cast<size_t>(frames));
+    std::vector<double> in;
+    for (int i = 0; i < frames; ++i) in.push_back(path(i / 30.0));
+    const double before = high_pass_rms(in), after = high_pass_rms(out);
+    std::printf("  sway left %.4f of %.4f px\n", after, before);
+    CHECK_LT(after, 0.05 * before);
+  }
+}
+
+TEST_MAIN()
