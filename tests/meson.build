@@ -37,6 +37,17 @@ if example_python.found()
     args : [files('examples/test_monitor.py')],
     env : monitor_env, suite : 'examples', timeout : 120,
     depends : gst_plugin)
+
+  # pipelines/file-to-file.sh on short clips it makes with ffmpeg (sound,
+  # a rotation tag, metadata), read back with ffprobe.
+  file_env = environment()
+  file_env.set('GST_PLUGIN_SYSTEM_PATH_1_0', '')
+  file_env.set('GST_PLUGIN_PATH_1_0', plugin_build_dir + ':' + system_plugins_dir)
+  file_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'test_file_to_file.registry')
+  test('test_file_to_file', example_python,
+    args : [files('examples/test_file_to_file.py')],
+    env : file_env, suite : 'examples', timeout : 300,
+    depends : gst_plugin)
 endif
 
 # `meson test --setup sanitize` in a build configured with
