@@ -40,6 +40,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <exception>
@@ -73,6 +74,9 @@ enum
   PROP_POST_MESSAGES,
   PROP_STATS_FILE,
   PROP_DENOISE,
+  PROP_SMOOTHER,
+  PROP_LOOKAHEAD,
+  PROP_CROP,
 };
 
 static GstStableflowDamping
@@ -108,7 +112,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_K_FOLLOW kDefaults.spring.k_follow
 #define DEFAULT_DAMPING damping_from_anchor (kDefaults.spring.anchor)
 #define DEFAULT_TRIPOD kDefaults.tripod
-#define DEFAULT_WINDOW kDefaults.window
+#define DEFAULT_WINDOW 0
 #define DEFAULT_SIGMA kDefaults.sigma
 #define DEFAULT_BORDER GST_STABLEFLOW_BORDER_FILL
 #define DEFAULT_MAX_SHIFT kDefaults.max_shift
@@ -118,8 +122,23 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_MOTION_MODEL GST_STABLEFLOW_MOTION_RIGID
 #define DEFAULT_POST_MESSAGES FALSE
 
+#define DEFAULT_SMOOTHER GST_STABLEFLOW_SMOOTHER_AUTO
+#define DEFAULT_LOOKAHEAD -1.0
+#define DEFAULT_CROP kDefaults.crop
+
 #define MIN_K 0.01
-#define MAX_WINDOW 99
+/* 10 s at 60 fps: the longest look-ahead */
+#define MAX_WINDOW 1201
+#define MAX_LOOKAHEAD 10.0
+/* lookahead=-1: how far ahead to look where upstream is live (a camera,
+ * a network stream: a delay is seen) and where it is not (a file: only
+ * the memory held counts).  At 30 fps the live one holds 7 frames. */
+#define LIVE_LOOKAHEAD 0.25
+#define FILE_LOOKAHEAD 2.0
+/* smoother=auto plans from this look-ahead on: over a shorter one the
+ * plan cannot see a pan from a sway and the physics does better
+ * (docs/algorithm.md, "The path planner"). */
+#define PLAN_MIN_LOOKAHEAD 1.0
 
 /* The C++ state lives behind one pointer, created in init and deleted in
  * finalize, so the GObject instance stays a plain C struct. */
@@ -140,6 +159,12 @@ struct GstStableflowState
   /* Frames of delay of the configured stabilizer, -1 before caps: read by
    * the LATENCY query from any thread, written by the streaming thread. */
   std::atomic < int >delay_frames { -1 };
+  /* Chosen at caps: the window in frames (its half the frames held) and
+   * the smoother, from the properties, the frame rate and whether
+   * upstream is live. */
+  int window = 15;
+  stableflow::Smoother smoother = stableflow::Smoother::kPhysics;
+  bool live = false;
   bool seen_first_buffer = false;
   FILE *stats = NULL;           /* the stats-file, open while running */
   bool stats_header_written = false;
@@ -173,6 +198,9 @@ struct _GstStableflow
   gboolean post_messages;
   gchar *stats_file;
   GstStableflowDenoise denoise;
+  GstStableflowSmoother smoother;
+  gdouble lookahead;
+  gdouble crop;
 
   GstStableflowState *state;
 };
@@ -296,12 +324,91 @@ gst_stableflow_denoise_get_type (void)
   return register_enum_once (&type, "GstStableflowDenoise", values);
 }
 
+#define GST_TYPE_STABLEFLOW_SMOOTHER (gst_stableflow_smoother_get_type ())
+static GType
+gst_stableflow_smoother_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_SMOOTHER_AUTO,
+          "plan when the look-ahead is 1 s or more (files), physics below "
+          "(live)", "auto"},
+    {GST_STABLEFLOW_SMOOTHER_PLAN,
+          "The smoothest path over the look-ahead whose crop window stays "
+          "inside every frame (crop)", "plan"},
+    {GST_STABLEFLOW_SMOOTHER_PHYSICS,
+          "The thesis' method: Gaussian, spring-damper virtual camera and "
+          "follower (k, k-rotation, k-follow, damping, sigma, max-shift)",
+        "physics"},
+    {0, NULL, NULL},
+  };
+  return register_enum_once (&type, "GstStableflowSmoother", values);
+}
+
 /* ---- settings ---- */
 
 static gint
 odd_window (gint window)
 {
   return (window % 2 == 0) ? window + 1 : window;
+}
+
+/* The look-ahead in seconds: the property, or its automatic value. */
+static double
+effective_lookahead (double lookahead, bool live)
+{
+  if (lookahead >= 0.0)
+    return lookahead;
+  return live ? LIVE_LOOKAHEAD : FILE_LOOKAHEAD;
+}
+
+/* The window the stabilizer runs with: `window` when set, else as many
+ * frames ahead as the look-ahead covers at this rate (so that 10, 25, 30
+ * and 60 fps look the same time ahead). */
+static gint
+effective_window (gint window, double lookahead_seconds, double fps)
+{
+  if (window > 0)
+    return odd_window (window);
+  const gint ahead = (gint) std::floor (lookahead_seconds * fps + 1e-6);
+  return 2 * CLAMP (ahead, 0, (MAX_WINDOW - 1) / 2) + 1;
+}
+
+static stableflow::Smoother
+effective_smoother (GstStableflowSmoother smoother, gint window, double fps)
+{
+  switch (smoother) {
+    case GST_STABLEFLOW_SMOOTHER_PLAN:
+      return stableflow::Smoother::kPlan;
+    case GST_STABLEFLOW_SMOOTHER_PHYSICS:
+      return stableflow::Smoother::kPhysics;
+    default:
+      return (window - 1) / 2 >= PLAN_MIN_LOOKAHEAD * fps - 0.5 ?
+          stableflow::Smoother::kPlan : stableflow::Smoother::kPhysics;
+  }
+}
+
+/* The caps' rate, 30 fps for a variable or unknown one (as the physics
+ * assumes, see docs/usage.md). */
+static double
+rate_of (const GstVideoInfo * info)
+{
+  if (GST_VIDEO_INFO_FPS_N (info) > 0 && GST_VIDEO_INFO_FPS_D (info) > 0)
+    return (double) GST_VIDEO_INFO_FPS_N (info) / GST_VIDEO_INFO_FPS_D (info);
+  return 30.0;
+}
+
+/* Whether upstream is live, as its answer to the LATENCY query says; a
+ * source that does not answer is taken as a file. */
+static bool
+upstream_is_live (GstStableflow * self)
+{
+  GstQuery *query = gst_query_new_latency ();
+  gboolean live = FALSE;
+  if (gst_pad_peer_query (GST_BASE_TRANSFORM_SINK_PAD (self), query))
+    gst_query_parse_latency (query, &live, NULL, NULL);
+  gst_query_unref (query);
+  return live;
 }
 
 static_assert ((int) stableflow::Denoiser::kNlMeans ==
@@ -318,7 +425,9 @@ gst_stableflow_snapshot (GstStableflow * self)
   s.spring.k_follow = self->k_follow;
   s.spring.anchor = anchor_from_damping (self->damping);
   s.tripod = self->tripod;
-  s.window = odd_window (self->window);
+  s.window = self->state->window;
+  s.smoother = self->state->smoother;
+  s.crop = self->crop;
   s.sigma = self->sigma;
   switch (self->border) {
     case GST_STABLEFLOW_BORDER_BLACK:
@@ -382,8 +491,12 @@ gst_stableflow_latency (GstStableflow * self)
 {
   gint delay = self->state->delay_frames.load ();
   if (delay < 0) {
+    /* Before caps: what the properties give at the caps' rate, or 30 fps,
+     * for the live case (a latency query is a live pipeline's). */
+    const double fps = rate_of (&GST_VIDEO_FILTER (self)->in_info);
     GST_OBJECT_LOCK (self);
-    delay = (odd_window (self->window) - 1) / 2;
+    delay = (effective_window (self->window,
+            effective_lookahead (self->lookahead, true), fps) - 1) / 2;
     GST_OBJECT_UNLOCK (self);
   }
   return delay * latency_frame_duration (&GST_VIDEO_FILTER (self)->in_info);
@@ -457,6 +570,13 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   st->current.reset ();
   st->stabilizer.reset ();
   st->fill.reset ();
+  st->live = upstream_is_live (self);
+  const double fps = rate_of (in_info);
+  GST_OBJECT_LOCK (self);
+  const double lookahead = effective_lookahead (self->lookahead, st->live);
+  st->window = effective_window (self->window, lookahead, fps);
+  st->smoother = effective_smoother (self->smoother, st->window, fps);
+  GST_OBJECT_UNLOCK (self);
   const stableflow::StabilizerSettings settings =
       gst_stableflow_snapshot (self);
   if (!gst_stableflow_guarded (self, "set up the stabilizer", [&] {
@@ -479,8 +599,10 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   }
   st->reported_latency = latency;
 
-  GST_INFO_OBJECT (self, "configured for %" GST_PTR_FORMAT ", delay %d frames",
-      incaps, st->stabilizer->delay_frames ());
+  GST_INFO_OBJECT (self, "configured for %" GST_PTR_FORMAT ", upstream %s, "
+      "delay %d frames, smoother %s", incaps, st->live ? "live" : "not live",
+      st->stabilizer->delay_frames (),
+      st->smoother == stableflow::Smoother::kPlan ? "plan" : "physics");
   return TRUE;
 }
 
@@ -748,7 +870,10 @@ gst_stableflow_propose_allocation (GstBaseTransform * trans,
    * starve while we hold them. */
   GstStableflow *self = GST_STABLEFLOW (trans);
   GST_OBJECT_LOCK (self);
-  const guint extra = (odd_window (self->window) - 1) / 2 + 1;
+  const gint configured = self->state->delay_frames.load ();
+  const guint extra = (configured >= 0 ? configured :
+      (effective_window (self->window, effective_lookahead (self->lookahead,
+                  self->state->live), 30.0) - 1) / 2) + 1;
   GST_OBJECT_UNLOCK (self);
   for (guint i = 0; i < gst_query_get_n_allocation_pools (query); ++i) {
     GstBufferPool *pool = NULL;
@@ -871,6 +996,24 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_DENOISE:
       self->denoise = (GstStableflowDenoise) g_value_get_enum (value);
       break;
+    case PROP_SMOOTHER:
+    case PROP_LOOKAHEAD:
+      if (GST_STATE (self) > GST_STATE_READY) {
+        /* Both fix the frames held and the latency. */
+        GST_OBJECT_UNLOCK (self);
+        GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS,
+            ("%s can only be changed in the NULL or READY state.",
+                pspec->name), (NULL));
+        return;
+      }
+      if (prop_id == PROP_SMOOTHER)
+        self->smoother = (GstStableflowSmoother) g_value_get_enum (value);
+      else
+        self->lookahead = g_value_get_double (value);
+      break;
+    case PROP_CROP:
+      self->crop = g_value_get_double (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -933,6 +1076,15 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_DENOISE:
       g_value_set_enum (value, self->denoise);
+      break;
+    case PROP_SMOOTHER:
+      g_value_set_enum (value, self->smoother);
+      break;
+    case PROP_LOOKAHEAD:
+      g_value_set_double (value, self->lookahead);
+      break;
+    case PROP_CROP:
+      g_value_set_double (value, self->crop);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1003,11 +1155,30 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "a lasting change of aim (within about 10 s). k, k-rotation, "
           "k-follow and damping are not used while it is on",
           DEFAULT_TRIPOD, playing));
+  g_object_class_install_property (gobject_class, PROP_SMOOTHER,
+      g_param_spec_enum ("smoother", "Smoother",
+          "What turns the measured camera path into the output's path",
+          GST_TYPE_STABLEFLOW_SMOOTHER, DEFAULT_SMOOTHER, ready));
+  g_object_class_install_property (gobject_class, PROP_LOOKAHEAD,
+      g_param_spec_double ("lookahead", "Look-ahead",
+          "How far ahead, in seconds, the smoother sees: output lags input by "
+          "that much (as many frames as it covers at the stream's rate, "
+          "reported in the LATENCY query). -1: 2 s where upstream is not "
+          "live (a file), 0.25 s where it is (a camera)", -1.0,
+          MAX_LOOKAHEAD, DEFAULT_LOOKAHEAD, ready));
+  g_object_class_install_property (gobject_class, PROP_CROP,
+      g_param_spec_double ("crop", "Crop",
+          "Share of the frame's width and height the plan may give up to "
+          "hold the view still: the output is zoomed by up to 1 / (1 - crop), "
+          "and no more than the correction needs (smoother=plan)", 0.0, 0.4,
+          DEFAULT_CROP, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
-          "Frames in the Gaussian pass (odd; an even value is rounded "
-          "up). Output lags input by (window - 1) / 2 frames; 1 disables it",
-          1, MAX_WINDOW, DEFAULT_WINDOW, ready));
+          "Expert override of lookahead, in frames (odd; an even value is "
+          "rounded up): output lags input by (window - 1) / 2 frames, over "
+          "which the plan looks ahead and the Gaussian pass averages; "
+          "1 disables both. 0: from lookahead",
+          0, MAX_WINDOW, DEFAULT_WINDOW, ready));
   g_object_class_install_property (gobject_class, PROP_SIGMA,
       g_param_spec_double ("sigma", "Sigma",
           "Standard deviation of the Gaussian pass, in frames: larger "
@@ -1088,6 +1259,8 @@ gst_stableflow_class_init (GstStableflowClass * klass)
       (GstPluginAPIFlags) 0);
   gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_DENOISE,
       (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_SMOOTHER,
+      (GstPluginAPIFlags) 0);
 }
 
 static void
@@ -1099,6 +1272,9 @@ gst_stableflow_init (GstStableflow * self)
   self->damping = DEFAULT_DAMPING;
   self->tripod = DEFAULT_TRIPOD;
   self->window = DEFAULT_WINDOW;
+  self->smoother = DEFAULT_SMOOTHER;
+  self->lookahead = DEFAULT_LOOKAHEAD;
+  self->crop = DEFAULT_CROP;
   self->sigma = DEFAULT_SIGMA;
   self->border = DEFAULT_BORDER;
   self->max_shift = DEFAULT_MAX_SHIFT;

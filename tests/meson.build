@@ -7,6 +7,7 @@ core_tests = [
   'test_synthetic',
   'test_scene_cut',
   'test_virtual_camera',
+  'test_planner',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

@@ -8,6 +8,7 @@
 // Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1 --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|fill|crop|black|replicate
 //       --model translation|rigid|similarity
+//       --smoother physics|plan --crop (share given up) --cutoff-hz
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -69,6 +70,10 @@ int main(int argc, char** argv) {
   s.spring.anchor = damping == "rest"   ? DamperAnchor::kRest
                      : damping == "path" ? DamperAnchor::kPath
                                          : DamperAnchor::kIntent;
+  s.smoother = o.str("smoother", "physics") == "plan" ? Smoother::kPlan
+                                                       : Smoother::kPhysics;
+  s.crop = o.num("crop", s.crop);
+  s.cutoff_hz = o.num("cutoff-hz", s.cutoff_hz);
   s.window = static_cast<int>(o.num("window", s.window));
   s.sigma = o.num("sigma", s.sigma);
   s.max_shift = o.num("max-shift", s.max_shift);

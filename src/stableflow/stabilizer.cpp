@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "gaussian_window.h"
 #include "warper.h"
@@ -41,7 +42,8 @@ Stabilizer::Stabilizer(int width, int height,
       radius_(settings.radius()),
       weights_(gaussian_weights(radius_, settings.sigma)),
       estimator_(std::move(estimator)),
-      estimator_settings_(estimator_settings_from(settings)) {
+      estimator_settings_(estimator_settings_from(settings)),
+      planner_(width, height) {
   if (!estimator_)
     estimator_ = std::make_unique<LkMotionEstimator>(estimator_settings_);
 }
@@ -69,6 +71,8 @@ void Stabilizer::reset() {
   frames_.clear();
   popped_in_history_ = 0;
   adaptive_zoom_.reset();
+  planner_.reset();
+  plan_past_.clear();
   radius_ = settings_.radius();
   weights_ = gaussian_weights(radius_, settings_.sigma);
 }
@@ -113,10 +117,14 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
-  r.smoothed_path = smooth_at(position);
-  r.physics_path = first_pass(camera_, position, r.smoothed_path);
-  r.correction = bound_correction(r.physics_path - r.measured_path, limits());
-  r.zoom = zoom_for(position, r.correction);
+  if (settings_.smoother == Smoother::kPlan) {
+    plan_frame(position);
+  } else {
+    r.smoothed_path = smooth_at(position);
+    r.physics_path = first_pass(camera_, position, r.smoothed_path);
+    r.correction = bound_correction(r.physics_path - r.measured_path, limits());
+    r.zoom = zoom_for(position, r.correction);
+  }
   const cv::Size size(width_, height_);
   r.uncovered = uncovered_share(
       plane_warp_matrix(r.correction, r.zoom, size, size), size);
@@ -170,6 +178,69 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
                         frames_[i].step_seconds, spring, window_cut);
 }
 
+PlannerSettings Stabilizer::planner_settings() const {
+  PlannerSettings p;
+  p.crop = settings_.crop;
+  p.cutoff_hz = settings_.cutoff_hz;
+  p.max_angle = limits().angle;
+  return p;
+}
+
+namespace {
+
+// A correction with a non-finite part (a path gone wrong) is no correction.
+Similarity finite_or_zero(const Similarity& c) {
+  const bool finite = std::isfinite(c.dx) && std::isfinite(c.dy) &&
+                      std::isfinite(c.angle) && std::isfinite(c.log_scale);
+  return finite ? c : Similarity();
+}
+
+}  // namespace
+
+void Stabilizer::plan_frame(size_t position) {
+  FrameResult& r = frames_[position];
+  const size_t scene_end = scene_of(position).second;
+  if (r.scene_cut) {
+    // A new scene: nothing shown before it says where its path should go.
+    planner_.reset();
+    plan_past_.clear();
+  }
+  plan_window_.clear();
+  double seconds = 0.0;
+  for (size_t i = position; i < scene_end; ++i) {
+    plan_window_.push_back(frames_[i].measured_path);
+    seconds += frames_[i].step_seconds;
+  }
+  const double rate = plan_window_.size() / std::max(seconds, 1e-6);
+  const PlannerSettings p = planner_settings();
+  const std::vector<Similarity>& plan =
+      planner_.plan(plan_window_, plan_past_, rate, p);
+  r.smoothed_path = r.physics_path = plan[0];
+  r.correction = finite_or_zero(plan[0] - r.measured_path);
+  plan_past_.push_back(plan[0]);
+  if (plan_past_.size() > 2) plan_past_.erase(plan_past_.begin());
+
+  if (settings_.border == BorderMode::kCrop) {
+    r.zoom = zoom();
+  } else if (settings_.border == BorderMode::kZoom ||
+             settings_.border == BorderMode::kFill) {
+    corrections_.clear();
+    for (size_t j = 0; j < plan.size(); ++j)
+      corrections_.push_back(finite_or_zero(plan[j] - plan_window_[j]));
+    r.zoom = scheduled_zoom(corrections_, PathPlanner::crop_zoom(p.crop));
+  } else {
+    r.zoom = 1.0;
+  }
+}
+
+double Stabilizer::scheduled_zoom(const std::vector<Similarity>& corrections,
+                                  double ceiling) {
+  zoom_needs_.clear();
+  for (const Similarity& c : corrections)
+    zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
+  return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
+}
+
 CorrectionLimits Stabilizer::limits() const {
   return correction_limits(width_, height_, settings_.max_shift,
                            settings_.max_angle, settings_.model);
@@ -184,18 +255,16 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
   const CorrectionLimits bounds = limits();
   double ceiling = crop_zoom(bounds, width_, height_);
   if (fill) ceiling = std::min(ceiling, kFillZoomCeiling);
-  zoom_needs_.clear();
-  zoom_needs_.push_back(needed_zoom(correction, width_, height_, ceiling));
+  corrections_.clear();
+  corrections_.push_back(correction);
   // The frames ahead, from a copy of the spring run on as far as the
   // frames pushed go: provisional, their windows are not full yet.
   VirtualCamera camera = camera_;
-  for (size_t i = position + 1; i < frames_.size(); ++i) {
-    const Similarity c = bound_correction(
+  for (size_t i = position + 1; i < frames_.size(); ++i)
+    corrections_.push_back(bound_correction(
         first_pass(camera, i, smooth_at(i)) - frames_[i].measured_path,
-        bounds);
-    zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
-  }
-  return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
+        bounds));
+  return scheduled_zoom(corrections_, ceiling);
 }
 
 void Stabilizer::trim_history() {
@@ -208,7 +277,9 @@ void Stabilizer::trim_history() {
 double Stabilizer::zoom() const {
   switch (settings_.border) {
     case BorderMode::kCrop:
-      return crop_zoom(limits(), width_, height_);
+      return settings_.smoother == Smoother::kPlan
+                 ? PathPlanner::crop_zoom(settings_.crop)
+                 : crop_zoom(limits(), width_, height_);
     case BorderMode::kZoom:
     case BorderMode::kFill:
       return adaptive_zoom_.zoom();

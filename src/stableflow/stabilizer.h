@@ -14,6 +14,7 @@
 #include "denoise.h"
 #include "frame_clock.h"
 #include "motion_estimator.h"
+#include "path_planner.h"
 #include "scene_cut.h"
 #include "spring_damper.h"
 #include "types.h"
@@ -21,9 +22,27 @@
 
 namespace stableflow {
 
+// What turns the measured path into the output's path.
+enum class Smoother {
+  // The thesis' method: the Gaussian, then the spring-damper virtual camera
+  // and its follower; the correction bounded by max_shift and max_angle.
+  kPhysics,
+  // The path planner (path_planner.h): the smoothest path over the frames
+  // ahead whose crop window, `crop` of the frame smaller, stays inside
+  // every frame.
+  kPlan,
+};
+
 struct StabilizerSettings {
+  Smoother smoother = Smoother::kPhysics;
+  // kPlan: the share of the width and height that may be given up, and
+  // the slowest motion removed (slower motion is taken as intended).
+  double crop = 0.15;
+  double cutoff_hz = 0.25;
   SpringSettings spring;
-  int window = 15;           // frames in the Gaussian pass (odd; 1 = off)
+  // Frames in the Gaussian pass (odd; 1 = off).  Output waits for the
+  // (window - 1) / 2 frames after it: with kPlan, they are what it plans over.
+  int window = 15;
   double sigma = 6.0;        // its standard deviation, frames
   BorderMode border = BorderMode::kFill;
   double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
@@ -103,6 +122,14 @@ class Stabilizer {
   // Gaussian there), restarting it at a cut; returns the virtual camera.
   Similarity first_pass(VirtualCamera& camera, size_t i,
                         const Similarity& target) const;
+  // kPlan: plans frames_[position] and the frames after it in its scene,
+  // sets its paths and correction, and leaves the plan in plan_.
+  void plan_frame(size_t position);
+  PlannerSettings planner_settings() const;
+  // The zoom of the frame at `position` given each frame's correction from
+  // there on as far as is known (needs[0] is that frame's).
+  double scheduled_zoom(const std::vector<Similarity>& corrections,
+                        double ceiling);
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
 
@@ -121,6 +148,8 @@ class Stabilizer {
   // of the next frame's window), then the ones not yet popped.
   std::deque<FrameResult> frames_;
   size_t popped_in_history_ = 0;
+  PathPlanner planner_;
+  std::vector<Similarity> plan_window_, plan_past_, corrections_;
   AdaptiveZoom adaptive_zoom_;
   std::vector<double> zoom_needs_;
   AnalysisScratch analysis_scratch_;

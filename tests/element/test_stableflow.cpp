@@ -336,8 +336,9 @@ GST_START_TEST (test_latency_message_on_rate_change)
   GstMessage *msg = gst_bus_pop_filtered (bus, GST_MESSAGE_LATENCY);
   fail_unless (msg != NULL, "no latency message after the rate changed");
   gst_message_unref (msg);
+  /* The live look-ahead of 0.25 s covers 3 frames at 15 fps (7 at 30). */
   fail_unless_equals_uint64 (gst_harness_query_latency (h),
-      7 * (GST_SECOND / 15));
+      3 * (GST_SECOND / 15));
   /* The renegotiation drained the frame held under the old caps. */
   fail_unless_equals_int (gst_harness_buffers_in_queue (h), 1);
 
@@ -590,7 +591,7 @@ GST_START_TEST (test_window_is_fixed_while_playing)
   g_object_set (h->element, "window", 3, NULL);
   gint window;
   g_object_get (h->element, "window", &window, NULL);
-  fail_unless_equals_int (window, 15);
+  fail_unless_equals_int (window, 0);  /* the default: from lookahead */
   fail_unless_equals_uint64 (gst_harness_query_latency (h),
       7 * FRAME_DURATION);
   gst_harness_teardown (h);
@@ -1493,6 +1494,146 @@ GST_START_TEST (test_out_of_range_values_are_refused)
 
 GST_END_TEST;
 
+
+/* ---- the look-ahead and the plan ---- */
+
+GST_START_TEST (test_the_lookahead_is_the_same_time_at_any_rate)
+{
+  /* lookahead=0.5 holds as many frames as half a second covers. */
+  for (gint fps : {10, 25, 30, 60}) {
+    GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+    GST_VIDEO_INFO_FPS_N (&info) = fps;
+    GstHarness *h = harness_for (&info, "lookahead=0.5");
+    gst_harness_push (h, make_frame (&info, shaken_view (&info, 0), 0));
+    const guint64 frames = fps / 2;
+    fail_unless_equals_uint64 (gst_harness_query_latency (h),
+        frames * gst_util_uint64_scale_int (GST_SECOND, 1, fps));
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
+/* The latency stableflow adds in `videotestsrc is-live=... ! stableflow !
+ * fakesink`: what the LATENCY query finds behind it less what it finds
+ * in front of it. */
+static GstClockTime
+latency_behind (gboolean live)
+{
+  gchar *launch = g_strdup_printf ("videotestsrc is-live=%s num-buffers=300 "
+      "pattern=ball ! video/x-raw,format=GRAY8,width=160,height=120,"
+      "framerate=30/1 ! stableflow name=s ! fakesink sync=false",
+      live ? "true" : "false");
+  GstElement *pipeline = gst_parse_launch (launch, NULL);
+  g_free (launch);
+  fail_unless (pipeline != NULL);
+  gst_element_set_state (pipeline, GST_STATE_PLAYING);
+  fail_unless (gst_element_get_state (pipeline, NULL, NULL,
+          10 * GST_SECOND) != GST_STATE_CHANGE_FAILURE);
+  GstElement *s = gst_bin_get_by_name (GST_BIN (pipeline), "s");
+  GstPad *src = gst_element_get_static_pad (s, "src");
+  GstPad *sink = gst_element_get_static_pad (s, "sink");
+  GstClockTime min[2];
+  GstPad *pads[2] = { src, sink };
+  for (int i = 0; i < 2; ++i) {
+    GstQuery *q = gst_query_new_latency ();
+    fail_unless (i == 0 ? gst_pad_query (pads[i], q) :
+        gst_pad_peer_query (pads[i], q));
+    gboolean upstream_live;
+    gst_query_parse_latency (q, &upstream_live, &min[i], NULL);
+    fail_unless_equals_int (upstream_live, live);
+    gst_query_unref (q);
+  }
+  gst_object_unref (src);
+  gst_object_unref (sink);
+  gst_object_unref (s);
+  gst_element_set_state (pipeline, GST_STATE_NULL);
+  gst_object_unref (pipeline);
+  return min[0] - min[1];
+}
+
+GST_START_TEST (test_a_file_is_planned_two_seconds_ahead_a_camera_a_quarter)
+{
+  fail_unless_equals_uint64 (latency_behind (FALSE), 60 * FRAME_DURATION);
+  fail_unless_equals_uint64 (latency_behind (TRUE), 7 * FRAME_DURATION);
+}
+
+GST_END_TEST;
+
+/* The output's own path in x, from phase correlation between consecutive
+ * frames (the test's estimator, not the element's), and its shake: the RMS
+ * of that path minus its centred 1 s moving average, the first and last
+ * second left out. */
+static double
+own_sway (const std::vector < cv::Mat > &frames)
+{
+  std::vector < double >path (1, 0.0);
+  for (size_t i = 1; i < frames.size (); ++i) {
+    const cv::Rect centre (frames[i].cols / 4, frames[i].rows / 4,
+        frames[i].cols / 2, frames[i].rows / 2);
+    cv::Mat a, b;
+    frames[i - 1] (centre).convertTo (a, CV_64F);
+    frames[i] (centre).convertTo (b, CV_64F);
+    path.push_back (path.back () + cv::phaseCorrelate (a, b).x);
+  }
+  double sum2 = 0.0;
+  int count = 0;
+  for (size_t i = FPS; i + FPS < path.size (); ++i) {
+    double mean = 0.0;
+    for (size_t j = i - FPS / 2; j <= i + FPS / 2; ++j)
+      mean += path[j];
+    mean /= FPS + 1;
+    sum2 += (path[i] - mean) * (path[i] - mean);
+    ++count;
+  }
+  return std::sqrt (sum2 / std::max (count, 1));
+}
+
+/* A walker's sway: 6 px at 1.1 Hz, over the shake. */
+static Pictures
+walking_sway (const GstVideoInfo * info, guint n)
+{
+  Pictures p;
+  for (guint i = 0; i < n; ++i) {
+    stableflow::Similarity camera = shake_at (i);
+    camera.dx += 6.0 * sin (2 * G_PI * 1.1 * i / FPS);
+    p.push_back (view_of (scene (), camera, info));
+  }
+  return p;
+}
+
+GST_START_TEST (test_the_plan_holds_a_walking_sway)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  const guint n = 240;
+  const Pictures pictures = walking_sway (&info, n);
+  double left[2];
+  /* The harness is a live source: the file's look-ahead is asked for. */
+  const gchar *settings[2] = { "", "lookahead=2" };
+  for (int run = 0; run < 2; ++run) {
+    GstHarness *h = harness_for (&info, settings[run]);
+    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
+    fail_unless_equals_int (out.size (), n);
+    std::vector < cv::Mat > frames;
+    for (GstBuffer * b:out)
+      frames.push_back (luma_of (b, &info));
+    left[run] = own_sway (frames);
+    unref_all (out);
+    gst_harness_teardown (h);
+  }
+  const double input = own_sway (pictures);
+  GST_INFO ("sway and shake left: input %.2f px, live default %.2f px, "
+      "planned 2 s ahead %.2f px", input, left[0], left[1]);
+  /* The live physics takes much of a sway this slow for intended motion;
+   * the plan, seeing 2 s ahead, holds it within its crop. */
+  fail_unless (left[1] < 0.2 * input, "the plan left %.2f of %.2f px",
+      left[1], input);
+  fail_unless (left[1] < 0.5 * left[0], "the plan left %.2f px, the live "
+      "default %.2f px", left[1], left[0]);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -1540,6 +1681,10 @@ stableflow_suite (void)
   tcase_add_test (tc, test_the_tripod_mode_holds_a_swaying_mast_still);
   tcase_add_test (tc, test_the_zoom_covers_every_correction);
   tcase_add_test (tc, test_the_default_fills_what_the_zoom_leaves_uncovered);
+  tcase_add_test (tc, test_the_lookahead_is_the_same_time_at_any_rate);
+  tcase_add_test (tc,
+      test_a_file_is_planned_two_seconds_ahead_a_camera_a_quarter);
+  tcase_add_test (tc, test_the_plan_holds_a_walking_sway);
 
   /* check runs no test, and passes, for a case name it does not know: a
    * case renamed here but not in meson.build would go unseen. */
