@@ -9,8 +9,8 @@ PROPERTY=VALUE are stableflow properties, e.g. k=1.9 window=15 border=crop
 (gst-inspect-1.0 stableflow lists them).
 
 - Sound: the first audio track is copied as it is when MP4 takes it (AAC,
-  MP3, AC-3, ALAC, Opus: what mp4mux accepts), else decoded and encoded to
-  AAC.  Its timestamps are the input's, and so are the picture's:
+  MP3, AC-3, ALAC: what mp4mux accepts, Opus aside), else decoded and
+  encoded to AAC.  Its timestamps are the input's, and so are the picture's:
   stableflow holds frames back but gives each its own PTS, so both stay in
   sync.  A file without sound gives a file without sound.
 - Orientation: a phone's portrait clip is stored sideways with a rotation
@@ -63,6 +63,10 @@ AAC_BITRATE = 192000
 # initial padding).  mp4mux writes them as sound, which would start that
 # much late (23 ms at 44.1 kHz); the remux marks them as priming instead.
 AAC_PRIMING = 1024
+# mp4mux takes Opus, but GStreamer 1.22 writes its header (dOps) little
+# endian: other players read a pre-skip of 14337 samples for 312 and drop
+# the first 0.3 s of sound.  Opus is re-encoded.
+NOT_COPIED = ("audio/x-opus",)
 # Seconds between progress reports: redrawn on a terminal, lines in a log.
 TTY_EVERY = 0.25
 LOG_EVERY = 5.0
@@ -171,8 +175,13 @@ def muxable_audio():
     factory = Gst.ElementFactory.find(MUXER)
     for template in factory.get_static_pad_templates():
         if template.name_template.startswith("audio"):
-            return template.get_caps().to_string()
-    return ""
+            taken = template.get_caps()
+            caps = Gst.Caps.new_empty()
+            for i in range(taken.get_size()):
+                if taken.get_structure(i).get_name() not in NOT_COPIED:
+                    caps.append_structure(taken.get_structure(i).copy())
+            return caps
+    return Gst.Caps.new_empty()
 
 
 def clock(seconds):
@@ -261,8 +270,9 @@ class FileToFile:
         self.decode = make("decodebin")
         # Decoding stops at raw video, raw audio, or audio the muxer takes
         # as it is: that audio is copied, any other decoded and re-encoded.
-        self.decode.set_property("caps", Gst.Caps.from_string(
-            "video/x-raw; audio/x-raw; " + muxable_audio()))
+        final = Gst.Caps.from_string("video/x-raw; audio/x-raw")
+        final.append(muxable_audio())
+        self.decode.set_property("caps", final)
         self.mux = make(MUXER)
         sink = make("filesink", location=self.target)
         for element in (src, self.decode, self.mux, sink):
@@ -293,9 +303,13 @@ class FileToFile:
             pad.link(sink.get_static_pad("sink"))
 
     def link_video(self, pad):
-        # Upright first (see the comment at the top), then stabilized.
+        # Upright first (see the comment at the top), then stabilized.  A
+        # converter on each side of videoflip: it takes fewer formats than
+        # decoders give (8-bit 4:2:2, planar RGB), and gives some that
+        # stableflow does not take (10 bits).
         elements = [
             make("queue"),
+            make("videoconvert"),
             make("videoflip", video_direction="auto"),
             make("videoconvert"),
             self.stabilizer,
@@ -337,8 +351,7 @@ class FileToFile:
         if self.audio is None:
             how = "none in the input"
         elif self.encoder:
-            how = "re-encoded to AAC (MP4 does not take %s)" % \
-                GstPbutils.pb_utils_get_codec_description(self.audio)
+            how = "re-encoded to AAC"
         else:
             how = "copied (%s)" % GstPbutils.pb_utils_get_codec_description(
                 self.audio)
@@ -389,7 +402,8 @@ class FileToFile:
 
     def interrupt(self):
         self.interrupted = True
-        return self.fail("interrupted")
+        self.fail("interrupted")
+        return GLib.SOURCE_CONTINUE  # removed by run
 
     def report(self):
         if self.frames:  # nothing to tell while the pipeline starts

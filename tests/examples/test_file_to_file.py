@@ -2,9 +2,9 @@
 with ffmpeg: a shaken test picture with a beeping tone, turned sideways by
 a rotation tag the way a phone stores a portrait clip.  What comes out is
 read back with ffprobe and ffmpeg, which serve as the reference for how a
-file plays: every frame, the sound copied (or re-encoded when MP4 cannot
-take it) and in time with the picture, the picture upright, the container's
-metadata, the progress display, and a clear error for a bad input."""
+file plays: every frame, the sound copied (AAC) or re-encoded (Opus) and
+in time with the picture, the picture upright, the container's metadata,
+the progress display, and a clear error for a bad input."""
 import json
 import os
 import pty
@@ -26,7 +26,7 @@ TONE = 440
 BEEP_FACTOR = 4
 # Picture and sound are in time when a beep is where it was in the input to
 # within half a frame: an AAC encoder's priming left unmarked (1024
-# samples, 21-23 ms) is more than that.
+# samples, 21 ms at 48 kHz) is more than that.
 SYNC = FRAME / 2
 # Samples a beep is looked for in: 5 ms at 48 kHz.
 WINDOW = 240
@@ -44,18 +44,17 @@ def ffmpeg(*args):
                           + list(args), capture_output=True, check=True)
 
 
-def make_clip(path, audio, rotate=None, metadata=None):
+def make_clip(path, audio, rotate=None, metadata=None, pixels="yuv420p"):
     """SECONDS of 320x240 at FPS: ffmpeg's test picture (numbers, a
     gradient, edges to track) under a moving crop, the shake; with the
-    beeping tone as audio ("aac", "pcm_s16le") or none."""
+    beeping tone as audio (an ffmpeg encoder's name) or none."""
     shaken = ("testsrc=size=352x272:rate=%d,"
               "crop=320:240:'16+12*sin(n*1.3)':'16+10*cos(n*1.7)'" % FPS)
     args = ["-f", "lavfi", "-i", shaken]
     if audio:
         args += ["-f", "lavfi", "-i", "sine=frequency=%d:beep_factor=%d:"
-                 "sample_rate=%d" % (TONE, BEEP_FACTOR, 44100
-                                     if audio.startswith("pcm") else 48000)]
-    args += ["-t", str(SECONDS), "-c:v", "libx264", "-pix_fmt", "yuv420p"]
+                 "sample_rate=48000" % (TONE, BEEP_FACTOR)]
+    args += ["-t", str(SECONDS), "-c:v", "libx264", "-pix_fmt", pixels]
     args += ["-c:a", audio] if audio else []
     for key, value in (metadata or {}).items():
         args += ["-metadata", "%s=%s" % (key, value)]
@@ -247,16 +246,17 @@ def check_terminal_progress(text, frames):
 
 
 def check_reencoded(folder):
-    """PCM sound, which MP4 does not take: re-encoded to AAC, still in
-    time; progress as lines in a log."""
-    clip = os.path.join(folder, "camera.mkv")
-    out = os.path.join(folder, "camera-stable.mp4")
-    make_clip(clip, "pcm_s16le")
+    """Opus sound, which GStreamer 1.22 writes into MP4 with a header other
+    players misread: re-encoded to AAC, still in time; progress as lines in
+    a log."""
+    clip = os.path.join(folder, "call.mkv")
+    out = os.path.join(folder, "call-stable.mp4")
+    make_clip(clip, "libopus")
     status, text = run_in_log([clip, out])
     sys.stderr.write(text)
     assert status == 0, "exit status %d" % status
-    assert "sound: re-encoded" in text, text
     check_frames_and_sync(clip, out)
+    assert "sound: re-encoded" in text, text
     check_log_progress(text, probe(clip)[0]["video"]["nb_read_packets"])
 
 
@@ -268,9 +268,11 @@ def check_log_progress(text, frames):
 
 
 def check_silent(folder):
+    """No sound; and 4:2:2 pixels, as some cameras record, which videoflip
+    does not take."""
     clip = os.path.join(folder, "silent.mp4")
     out = os.path.join(folder, "silent-stable.mp4")
-    make_clip(clip, None)
+    make_clip(clip, None, pixels="yuv422p")
     status, text = run_in_log([clip, out])
     sys.stderr.write(text)
     assert status == 0, "exit status %d" % status
