@@ -77,6 +77,7 @@ enum
   PROP_SMOOTHER,
   PROP_LOOKAHEAD,
   PROP_CROP,
+  PROP_CUTOFF,
 };
 
 static GstStableflowDamping
@@ -125,6 +126,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_SMOOTHER GST_STABLEFLOW_SMOOTHER_AUTO
 #define DEFAULT_LOOKAHEAD -1.0
 #define DEFAULT_CROP kDefaults.crop
+#define DEFAULT_CUTOFF kDefaults.cutoff_hz
 
 #define MIN_K 0.01
 /* 10 s at 60 fps: the longest look-ahead */
@@ -201,6 +203,7 @@ struct _GstStableflow
   GstStableflowSmoother smoother;
   gdouble lookahead;
   gdouble crop;
+  gdouble cutoff;
 
   GstStableflowState *state;
 };
@@ -428,6 +431,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   s.window = self->state->window;
   s.smoother = self->state->smoother;
   s.crop = self->crop;
+  s.cutoff_hz = self->cutoff;
   s.sigma = self->sigma;
   switch (self->border) {
     case GST_STABLEFLOW_BORDER_BLACK:
@@ -1014,6 +1018,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_CROP:
       self->crop = g_value_get_double (value);
       break;
+    case PROP_CUTOFF:
+      self->cutoff = g_value_get_double (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1085,6 +1092,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_CROP:
       g_value_set_double (value, self->crop);
+      break;
+    case PROP_CUTOFF:
+      g_value_set_double (value, self->cutoff);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1172,6 +1182,12 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "hold the view still: the output is zoomed by up to 1 / (1 - crop), "
           "and no more than the correction needs (smoother=plan)", 0.0, 0.4,
           DEFAULT_CROP, playing));
+  g_object_class_install_property (gobject_class, PROP_CUTOFF,
+      g_param_spec_double ("cutoff", "Cut-off",
+          "Slowest motion the plan removes, in Hz: slower motion is taken as "
+          "intended and followed (smoother=plan). Lower holds the view "
+          "stiller and needs more look-ahead and crop", 0.02, 5.0,
+          DEFAULT_CUTOFF, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
           "Expert override of lookahead, in frames (odd; an even value is "
@@ -1275,6 +1291,7 @@ gst_stableflow_init (GstStableflow * self)
   self->smoother = DEFAULT_SMOOTHER;
   self->lookahead = DEFAULT_LOOKAHEAD;
   self->crop = DEFAULT_CROP;
+  self->cutoff = DEFAULT_CUTOFF;
   self->sigma = DEFAULT_SIGMA;
   self->border = DEFAULT_BORDER;
   self->max_shift = DEFAULT_MAX_SHIFT;

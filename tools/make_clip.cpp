@@ -7,6 +7,7 @@
 //   stableflow-make-clip OUT.avi TRUTH.csv [--option value ...]
 // Options: --width --height --fps --seconds --seed --shake (peak px)
 //          --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
+//          --sway (peak px of a 0.5-2 Hz sway on top of the shake)
 //          --scene image.jpg --object 0|1 --object-side (share of the
 //          height) --awgn --salt-pepper --blur
 #include <cstdio>
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   clip.shake.rotation = num("rotation", 1.5) / 3.0;
   clip.shake.low_hz = num("low-hz", 1);
   clip.shake.high_hz = num("high-hz", 12);
+  clip.shake.sway = num("sway", 0);
   clip.moving_object = num("object", 0) != 0;
   clip.object_side = num("object-side", clip.object_side);
   clip.noise.awgn_sigma = num("awgn", 0);

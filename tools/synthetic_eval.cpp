@@ -4,6 +4,7 @@
 //   stableflow-synthetic-eval [--option value ...]
 // Clip: --width --height --fps --seconds --seed --shake (peak px)
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
+//       --sway (peak px of a 0.5-2 Hz sway on top of the shake)
 //       --object 0|1 --object-side (share of the height)
 // Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1 --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|fill|crop|black|replicate
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   clip.shake.rotation = peak_deg / 3.0;
   clip.shake.low_hz = o.num("low-hz", 1);
   clip.shake.high_hz = o.num("high-hz", 12);
+  clip.shake.sway = o.num("sway", 0);
   clip.moving_object = o.num("object", 0) != 0;
   clip.object_side = o.num("object-side", clip.object_side);
 

@@ -11,6 +11,10 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr int kTones = 32;
 constexpr double kClip = 3.0;  // times the RMS
 constexpr double kJoltSeconds = 0.25;
+constexpr int kSwayTones = 8;
+// The sway's tones come from a stream of their own, so that adding sway
+// leaves a seed's shake as it was.
+constexpr std::uint64_t kSwayStream = 0x5A5A17C3E1F00D11ull;
 
 }  // namespace
 
@@ -33,6 +37,18 @@ ShakeGenerator::ShakeGenerator(const ShakeSettings& settings)
       const double u = (i + rng.uniform()) / kTones;  // stratified in log f
       tones->push_back({lo * std::pow(hi / lo, u), 2 * kPi * rng.uniform(),
                         amplitude});
+    }
+  }
+  if (settings.sway == 0.0) return;
+  SplitMix64 sway_rng(settings.seed ^ kSwayStream);
+  const double sway_lo = std::max(1e-3, settings.sway_low_hz);
+  const double sway_hi = std::max(sway_lo, settings.sway_high_hz);
+  const double sway_amplitude = 1.0 / std::sqrt(kSwayTones / 2.0);
+  for (auto* tones : {&sway_x_, &sway_y_}) {
+    for (int i = 0; i < kSwayTones; ++i) {
+      const double u = (i + sway_rng.uniform()) / kSwayTones;
+      tones->push_back({sway_lo * std::pow(sway_hi / sway_lo, u),
+                        2 * kPi * sway_rng.uniform(), sway_amplitude});
     }
   }
 }
@@ -71,6 +87,11 @@ Similarity ShakeGenerator::at(double t) const {
   s.dx = axis(x_, settings_.translation, t);
   s.dy = axis(y_, settings_.translation, t);
   s.angle = axis(angle_, settings_.rotation * kPi / 180.0, t);
+  if (!sway_x_.empty()) {
+    // Clipped at three times its RMS, like the shake: `sway` is its peak.
+    s.dx += axis(sway_x_, settings_.sway / kClip, t);
+    s.dy += axis(sway_y_, settings_.sway / kClip, t);
+  }
   return s + jolt(t);
 }
 
@@ -79,7 +100,7 @@ double ShakeGenerator::max_translation() const {
   const double jolts = settings_.jolt_rate > 0.0
                            ? 2.0 * std::fabs(settings_.jolt_amplitude)
                            : 0.0;
-  return kClip * settings_.translation + jolts;
+  return kClip * settings_.translation + std::fabs(settings_.sway) + jolts;
 }
 
 double ShakeGenerator::max_angle() const {

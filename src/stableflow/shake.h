@@ -16,6 +16,12 @@ struct ShakeSettings {
   double high_hz = 12.0;
   double jolt_rate = 0.0;       // mean jolts per second
   double jolt_amplitude = 0.0;  // peak displacement of a jolt, pixels
+  // A walker's or a breathing holder's sway on top of the shake: its peak
+  // displacement per axis in pixels (0 = none), band-limited like the
+  // shake but slow, where most of real handheld shake is (0.5-2 Hz).
+  double sway = 0.0;
+  double sway_low_hz = 0.5;
+  double sway_high_hz = 2.0;
 };
 
 // Band-limited pseudo-random shake: per axis a sum of sinusoids with
@@ -42,6 +48,7 @@ class ShakeGenerator {
 
   ShakeSettings settings_;
   std::vector<Tone> x_, y_, angle_;
+  std::vector<Tone> sway_x_, sway_y_;
 };
 
 // A small portable PRNG (splitmix64): the same numbers on every platform,

@@ -173,4 +173,31 @@ TEST(the_tripod_mode_keeps_hand_shake_removed) {
   CHECK_LT(b.jitter_out_deg, a.jitter_out_deg);
 }
 
+// A walker's sway (0.5-2 Hz, peaks of 19 px: 3% of the width) over the
+// hand shake and the pan: the plan over 2 s holds it within its crop,
+// where the live physics, seeing 0.23 s ahead, follows much of it.
+TEST(the_plan_removes_a_walking_sway_the_physics_follows) {
+  SyntheticClip clip;
+  clip.shake.translation = 15.0 / 3;
+  clip.shake.rotation = 1.5 / 3;
+  clip.shake.sway = 19.0;
+  StabilizerSettings plan;
+  plan.smoother = Smoother::kPlan;
+  plan.window = 121;
+  const SyntheticScore physics = run_synthetic(clip, StabilizerSettings());
+  const SyntheticScore planned = run_synthetic(clip, plan);
+  std::printf("  sway and shake %.3f px: physics %.3f px left (drift %.2f), "
+              "plan %.3f px (drift %.2f), cropping %.3f\n",
+              planned.jitter_in_px, physics.jitter_out_px,
+              physics.drift_max_px, planned.jitter_out_px,
+              planned.drift_max_px, planned.cropping);
+  CHECK(planned.frames_out == planned.frames_in);
+  // Measured: 2.16 px left by the physics, 0.43 px by the plan, 3.2 px of
+  // drift (most of it the start), 0.893 of the frame kept.
+  CHECK_LT(planned.jitter_out_px, 0.1 * planned.jitter_in_px);
+  CHECK_LT(planned.jitter_out_px, 0.5 * physics.jitter_out_px);
+  CHECK_LT(planned.drift_max_px, physics.drift_max_px);
+  CHECK_LT(1.0 - plan.crop, planned.cropping);  // within the crop budget
+}
+
 TEST_MAIN()
