@@ -48,6 +48,7 @@ enum
   PROP_AWGN_SIGMA,
   PROP_SALT_PEPPER,
   PROP_BLUR_SIGMA,
+  PROP_SWAY,
 };
 
 #define DEFAULT_SEED 1
@@ -55,6 +56,7 @@ enum
 #define DEFAULT_ROTATION 0.5
 #define DEFAULT_LOW_HZ 1.0
 #define DEFAULT_HIGH_HZ 12.0
+#define DEFAULT_SWAY 0.0
 #define DEFAULT_JOLT_RATE 0.0
 #define DEFAULT_JOLT_AMPLITUDE 20.0
 #define DEFAULT_ZOOM TRUE
@@ -69,6 +71,7 @@ struct _GstShake
   gdouble rotation;
   gdouble low_hz;
   gdouble high_hz;
+  gdouble sway;
   gdouble jolt_rate;
   gdouble jolt_amplitude;
   gboolean zoom;
@@ -117,6 +120,7 @@ gst_shake_snapshot (GstShake * self, gboolean * zoom,
   s.rotation = self->rotation;
   s.low_hz = self->low_hz;
   s.high_hz = self->high_hz;
+  s.sway = self->sway;
   s.jolt_rate = self->jolt_rate;
   s.jolt_amplitude = self->jolt_amplitude;
   *zoom = self->zoom;
@@ -253,6 +257,9 @@ gst_shake_set_property (GObject * object, guint prop_id,
     case PROP_HIGH_HZ:
       self->high_hz = g_value_get_double (value);
       break;
+    case PROP_SWAY:
+      self->sway = g_value_get_double (value);
+      break;
     case PROP_JOLT_RATE:
       self->jolt_rate = g_value_get_double (value);
       break;
@@ -304,6 +311,9 @@ gst_shake_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_HIGH_HZ:
       g_value_set_double (value, self->high_hz);
+      break;
+    case PROP_SWAY:
+      g_value_set_double (value, self->sway);
       break;
     case PROP_JOLT_RATE:
       g_value_set_double (value, self->jolt_rate);
@@ -381,6 +391,11 @@ gst_shake_class_init (GstShakeClass * klass)
           "Highest frequency of the shake, in Hz (hand shake: about 12; "
           "vehicle vibration: above 10)", 0.01, 100.0, DEFAULT_HIGH_HZ,
           playing));
+  g_object_class_install_property (gobject_class, PROP_SWAY,
+      g_param_spec_double ("sway", "Sway",
+          "Peak of a walker's sway added to the shake, in pixels per axis, "
+          "at 0.5-2 Hz, where most of real handheld shake is (0: none)",
+          0.0, 1000.0, DEFAULT_SWAY, playing));
   g_object_class_install_property (gobject_class, PROP_JOLT_RATE,
       g_param_spec_double ("jolt-rate", "Jolt rate",
           "Mean number of jolts a second (0: none)", 0.0, 1.0,
@@ -433,6 +448,7 @@ gst_shake_init (GstShake * self)
   self->rotation = DEFAULT_ROTATION;
   self->low_hz = DEFAULT_LOW_HZ;
   self->high_hz = DEFAULT_HIGH_HZ;
+  self->sway = DEFAULT_SWAY;
   self->jolt_rate = DEFAULT_JOLT_RATE;
   self->jolt_amplitude = DEFAULT_JOLT_AMPLITUDE;
   self->zoom = DEFAULT_ZOOM;

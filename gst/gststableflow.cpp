@@ -7,26 +7,38 @@
  *
  * Removes camera shake from video in real time.  The camera's motion is
  * measured between consecutive frames (corners tracked by pyramidal
- * Lucas-Kanade, outliers rejected by RANSAC), a centred Gaussian over
- * `window` frames smooths the measured path, a virtual camera follows that
- * on a critically damped spring whose damper is guided by the path a half
- * window ahead (and pulled onto a stiffer spring, `k-follow`, while it lags
- * behind a pan by more than the shake), and each frame is warped by the
- * difference between the virtual camera and the measured path, with a zoom
- * that grows only as much as the correction needs, up to 1.075; what a
- * larger correction uncovers keeps what the previous output frame showed
- * there (`border`).  `tripod` holds a fixed camera's view still instead.
- * Output lags input by (window - 1) / 2 frames, which the element reports
- * in the LATENCY query; every input frame comes out once, in order, with
- * its own timestamps.
+ * Lucas-Kanade, outliers rejected by RANSAC) and summed into a path; the
+ * output's path is made from it over the frames ahead, and each frame is
+ * warped by the difference, with a zoom that grows only as much as the
+ * correction needs.
+ *
+ * How far ahead it looks is `lookahead`: 2 s where upstream is not live (a
+ * file), 0.25 s where it is (a camera), as upstream's answer to the LATENCY
+ * query says.  Over 1 s or more (`smoother=auto`) a path planner takes the
+ * smoothest path whose crop window, `crop` of the frame smaller, stays
+ * inside every frame it can see, following motion slower than `cutoff` and
+ * holding the rest, a walker's sway included.  Below that, the thesis'
+ * physics runs: a centred Gaussian smooths the path, a virtual camera
+ * follows it on a critically damped spring whose damper is guided by the
+ * path ahead (and pulled onto a stiffer spring, `k-follow`, while it lags
+ * behind a pan by more than the shake); what a correction beyond a zoom of
+ * 1.075 uncovers keeps what the previous output frame showed there
+ * (`border`).  `tripod` holds a fixed camera's view still instead.
+ *
+ * Output lags input by the look-ahead (as many frames as it covers at the
+ * stream's rate), which the element reports in the LATENCY query; every
+ * input frame comes out once, in order, with its own timestamps.
  *
  * ## Example launch lines
  * |[
  * gst-launch-1.0 filesrc location=shaky.mp4 ! decodebin ! videoconvert ! stableflow ! videoconvert ! autovideosink
  * ]| Stabilizes a file with the default settings.
  * |[
- * gst-launch-1.0 v4l2src ! videoconvert ! stableflow k=1.9 window=9 ! videoconvert ! autovideosink
- * ]| A webcam with a shorter window (4 frames of delay).
+ * gst-launch-1.0 v4l2src ! videoconvert ! stableflow lookahead=0.15 ! videoconvert ! autovideosink
+ * ]| A webcam with less delay (4 frames at 30 fps).
+ * |[
+ * gst-launch-1.0 rtspsrc location=rtsp://cam/stream ! decodebin ! videoconvert ! stableflow lookahead=1.5 crop=0.1 ! videoconvert ! autovideosink
+ * ]| A live camera planned 1.5 s ahead, giving up at most 10% of the frame.
  * |[
  * gst-launch-1.0 rtspsrc location=rtsp://mast-camera/stream ! decodebin ! videoconvert ! stableflow tripod=true ! videoconvert ! autovideosink
  * ]| A camera on a swaying mast: the view is held still.
@@ -334,7 +346,7 @@ gst_stableflow_smoother_get_type (void)
   static GType type = 0;
   static const GEnumValue values[] = {
     {GST_STABLEFLOW_SMOOTHER_AUTO,
-          "plan when the look-ahead is 1 s or more (files), physics below "
+          "Plan when the look-ahead is 1 s or more (files), physics below "
           "(live)", "auto"},
     {GST_STABLEFLOW_SMOOTHER_PLAN,
           "The smoothest path over the look-ahead whose crop window stays "
@@ -1246,8 +1258,8 @@ gst_stableflow_class_init (GstStableflowClass * klass)
 
   gst_element_class_set_static_metadata (element_class,
       "StableFlow video stabilizer", "Filter/Effect/Video",
-      "Removes camera shake in real time with a critically damped "
-      "spring and a Gaussian low-pass on the camera path",
+      "Removes camera shake in real time: a path planned over the frames "
+      "ahead within a crop, or the thesis' spring-damper and Gaussian",
       "StableFlow developers");
   gst_element_class_add_static_pad_template (element_class,
       &gst_stableflow_sink_template);
