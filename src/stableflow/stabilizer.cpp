@@ -117,9 +117,16 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
 
   FrameResult& r = frames_[position];
   const auto start = std::chrono::steady_clock::now();
-  if (settings_.smoother == Smoother::kPlan) {
+  // The tripod mode is the physics' (one soft spring to rest): it holds
+  // over the plan too.  Each smoother starts afresh when the other ran
+  // the frame before, from where the output was.
+  const bool plan = settings_.smoother == Smoother::kPlan && !settings_.tripod;
+  if (plan) {
+    camera_ = VirtualCamera();
     plan_frame(position);
   } else {
+    planner_.reset();
+    plan_past_.clear();
     r.smoothed_path = smooth_at(position);
     r.physics_path = first_pass(camera_, position, r.smoothed_path);
     r.correction = bound_correction(r.physics_path - r.measured_path, limits());
@@ -215,6 +222,17 @@ void Stabilizer::plan_frame(size_t position) {
   const PlannerSettings p = planner_settings();
   const std::vector<Similarity>& plan =
       planner_.plan(plan_window_, plan_past_, rate, p);
+  if (!std::isfinite(plan[0].dx) || !std::isfinite(plan[0].dy) ||
+      !std::isfinite(plan[0].angle)) {
+    // A path gone wrong (never seen; a guard): no correction, and the next
+    // frame plans afresh.
+    planner_.reset();
+    plan_past_.clear();
+    r.smoothed_path = r.physics_path = r.measured_path;
+    r.correction = Similarity();
+    r.zoom = zoom();
+    return;
+  }
   r.smoothed_path = r.physics_path = plan[0];
   r.correction = finite_or_zero(plan[0] - r.measured_path);
   plan_past_.push_back(plan[0]);

@@ -319,4 +319,44 @@ TEST(a_walking_sway_within_the_crop_is_removed) {
   }
 }
 
+namespace {
+
+double tripod_sway(double t) { return 5.0 * std::sin(2 * kPi * 0.4 * t); }
+
+// The output's x path with the tripod on, planned or not.
+std::vector<double> tripod_output(Smoother smoother) {
+  const int frames = 200;
+  std::vector<Similarity> motions(frames);
+  for (int i = 1; i < frames; ++i)
+    motions[i].dx = tripod_sway(i / 30.0) - tripod_sway((i - 1) / 30.0);
+  StabilizerSettings s;
+  s.smoother = smoother;
+  s.window = 61;
+  s.tripod = true;
+  Stabilizer stab(640, 360, s,
+                  std::make_unique<ScriptedEstimator>(std::move(motions)));
+  static const cv::Mat frame(36, 64, CV_8U, cv::Scalar(0));
+  std::vector<double> out;
+  for (int i = 0; i < frames; ++i) {
+    stab.push({frame, PixelOrder::kGray}, i / 30.0);
+    while (auto r = stab.pop()) out.push_back(r->measured_path.dx + r->correction.dx);
+  }
+  while (auto r = stab.pop(true)) out.push_back(r->measured_path.dx + r->correction.dx);
+  return out;
+}
+
+}  // namespace
+
+TEST(the_tripod_mode_is_the_same_over_the_plan) {
+  // A fixed camera is held by the tripod's spring whichever smoother is
+  // chosen: the plan would follow a sway this slow.
+  const std::vector<double> planned = tripod_output(Smoother::kPlan);
+  const std::vector<double> physics = tripod_output(Smoother::kPhysics);
+  CHECK(planned.size() == physics.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < planned.size() && i < physics.size(); ++i)
+    worst = std::max(worst, std::fabs(planned[i] - physics[i]));
+  CHECK_LT(worst, 1e-9);
+}
+
 TEST_MAIN()
