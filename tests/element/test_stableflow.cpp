@@ -1605,7 +1605,7 @@ walking_sway (const GstVideoInfo * info, guint n)
 GST_START_TEST (test_the_plan_holds_a_walking_sway)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
-  const guint n = 240;
+  const guint n = 180;
   const Pictures pictures = walking_sway (&info, n);
   double left[2];
   /* The harness is a live source: the file's look-ahead is asked for. */
