@@ -170,6 +170,10 @@ struct GstStableflowState
   std::optional < stableflow::FrameResult > current;  /* being rendered */
   stableflow::PreviousFrameFill fill;  /* border=fill's last output */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
+  /* What the LATENCY query last answered for stableflow itself (from any
+   * thread; before caps an estimate): a configuration that differs posts a
+   * latency message so that the pipeline asks again. */
+  std::atomic < GstClockTime > answered_latency { GST_CLOCK_TIME_NONE };
   /* Frames of delay of the configured stabilizer, -1 before caps: read by
    * the LATENCY query from any thread, written by the streaming thread. */
   std::atomic < int >delay_frames { -1 };
@@ -532,6 +536,7 @@ gst_stableflow_query (GstBaseTransform * trans, GstPadDirection direction,
     GstClockTime min, max;
     gst_query_parse_latency (query, &live, &min, &max);
     const GstClockTime ours = gst_stableflow_latency (self);
+    self->state->answered_latency.store (ours);
     min += ours;
     if (GST_CLOCK_TIME_IS_VALID (max))
       max += ours;
@@ -608,8 +613,10 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   st->delay_frames.store (st->stabilizer->delay_frames ());
   const GstClockTime latency =
       st->stabilizer->delay_frames () * latency_frame_duration (in_info);
-  if (GST_CLOCK_TIME_IS_VALID (st->reported_latency) &&
-      latency != st->reported_latency) {
+  const GstClockTime answered = st->answered_latency.load ();
+  if ((GST_CLOCK_TIME_IS_VALID (st->reported_latency) &&
+          latency != st->reported_latency) ||
+      (GST_CLOCK_TIME_IS_VALID (answered) && latency != answered)) {
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_latency (GST_OBJECT (self)));
   }
@@ -942,6 +949,7 @@ gst_stableflow_stop (GstBaseTransform * trans)
   self->state->fill.reset ();
   self->state->delay_frames.store (-1);
   self->state->reported_latency = GST_CLOCK_TIME_NONE;
+  self->state->answered_latency.store (GST_CLOCK_TIME_NONE);
   return TRUE;
 }
 
