@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "check.h"
+#include "scripted_estimator.h"
 #include "stableflow/border.h"
 #include "stableflow/path_planner.h"
 #include "stableflow/stabilizer.h"
@@ -233,28 +234,6 @@ TEST(the_crop_window_stays_inside_every_frame) {
 }
 
 namespace {
-
-// Replays a list of motions instead of looking at pixels.
-class ScriptedEstimator final : public MotionEstimator {
- public:
-  explicit ScriptedEstimator(std::vector<Similarity> motions)
-      : motions_(std::move(motions)) {}
-  MotionEstimate estimate(const cv::Mat&) override {
-    MotionEstimate e;
-    if (next_ > 0 && next_ < motions_.size()) {
-      e.motion = motions_[next_];
-      e.valid = true;
-      e.inliers = 100;
-    }
-    ++next_;
-    return e;
-  }
-  void reset() override { next_ = 0; }
-
- private:
-  std::vector<Similarity> motions_;
-  size_t next_ = 0;
-};
 
 // The output's path (measured + correction) of a 640x360 stream at 30 fps
 // whose camera path is `path(t)` in x, planned over `window` frames.

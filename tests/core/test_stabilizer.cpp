@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "check.h"
+#include "scripted_estimator.h"
 #include "stableflow/shake.h"
 #include "stableflow/stabilizer.h"
 #include "stableflow/synthetic_scene.h"
@@ -13,28 +14,6 @@
 using namespace stableflow;
 
 namespace {
-
-// Replays a list of motions instead of looking at pixels.
-class ScriptedEstimator final : public MotionEstimator {
- public:
-  explicit ScriptedEstimator(std::vector<Similarity> motions)
-      : motions_(std::move(motions)) {}
-  MotionEstimate estimate(const cv::Mat&) override {
-    MotionEstimate e;
-    if (next_ > 0 && next_ < motions_.size()) {
-      e.motion = motions_[next_];
-      e.valid = true;
-      e.inliers = 100;
-    }
-    ++next_;
-    return e;
-  }
-  void reset() override { next_ = 0; }
-
- private:
-  std::vector<Similarity> motions_;
-  size_t next_ = 0;
-};
 
 AnalysisInput blank_input() {
   static const cv::Mat frame(90, 160, CV_8U, cv::Scalar(0));

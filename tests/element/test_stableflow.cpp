@@ -1054,14 +1054,15 @@ GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
 
 GST_END_TEST;
 
-/* A camera on a mast: the shake, and a sway of 5 px at 0.4 Hz. */
+/* The shake, and a sway of `amplitude` px at `hz`: a camera on a mast
+ * (5 px, 0.4 Hz), a walker (6 px, 1.1 Hz). */
 static Pictures
-swaying_mast (const GstVideoInfo * info, guint n)
+swaying (const GstVideoInfo * info, guint n, double amplitude, double hz)
 {
   Pictures p;
   for (guint i = 0; i < n; ++i) {
     stableflow::Similarity camera = shake_at (i);
-    camera.dx += 5.0 * sin (2 * G_PI * 0.4 * i / FPS);
+    camera.dx += amplitude * sin (2 * G_PI * hz * i / FPS);
     p.push_back (view_of (scene (), camera, info));
   }
   return p;
@@ -1086,7 +1087,7 @@ GST_START_TEST (test_the_tripod_mode_holds_a_swaying_mast_still)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
   const guint n = 300;
-  const Pictures pictures = swaying_mast (&info, n);
+  const Pictures pictures = swaying (&info, n, 5.0, 0.4);
   double range[2];
   const gchar *settings[2] = { "", "tripod=true" };
   for (int run = 0; run < 2; ++run) {
@@ -1589,24 +1590,11 @@ own_sway (const std::vector < cv::Mat > &frames)
   return std::sqrt (sum2 / std::max (count, 1));
 }
 
-/* A walker's sway: 6 px at 1.1 Hz, over the shake. */
-static Pictures
-walking_sway (const GstVideoInfo * info, guint n)
-{
-  Pictures p;
-  for (guint i = 0; i < n; ++i) {
-    stableflow::Similarity camera = shake_at (i);
-    camera.dx += 6.0 * sin (2 * G_PI * 1.1 * i / FPS);
-    p.push_back (view_of (scene (), camera, info));
-  }
-  return p;
-}
-
 GST_START_TEST (test_the_plan_holds_a_walking_sway)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
   const guint n = 180;
-  const Pictures pictures = walking_sway (&info, n);
+  const Pictures pictures = swaying (&info, n, 6.0, 1.1);
   double left[2];
   /* The harness is a live source: the file's look-ahead is asked for. */
   const gchar *settings[2] = { "", "lookahead=2" };
