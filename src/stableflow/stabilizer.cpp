@@ -195,11 +195,12 @@ PlannerSettings Stabilizer::planner_settings() const {
 
 namespace {
 
-// A correction with a non-finite part (a path gone wrong) is no correction.
-Similarity finite_or_zero(const Similarity& c) {
-  const bool finite = std::isfinite(c.dx) && std::isfinite(c.dy) &&
-                      std::isfinite(c.angle) && std::isfinite(c.log_scale);
-  return finite ? c : Similarity();
+bool all_finite(const std::vector<Similarity>& path) {
+  for (const Similarity& f : path)
+    if (!std::isfinite(f.dx) || !std::isfinite(f.dy) ||
+        !std::isfinite(f.angle) || !std::isfinite(f.log_scale))
+      return false;
+  return true;
 }
 
 }  // namespace
@@ -222,8 +223,7 @@ void Stabilizer::plan_frame(size_t position) {
   const PlannerSettings p = planner_settings();
   const std::vector<Similarity>& plan =
       planner_.plan(plan_window_, plan_past_, rate, p);
-  if (!std::isfinite(plan[0].dx) || !std::isfinite(plan[0].dy) ||
-      !std::isfinite(plan[0].angle)) {
+  if (!all_finite(plan)) {
     // A path gone wrong (never seen; a guard): no correction, and the next
     // frame plans afresh.
     planner_.reset();
@@ -234,7 +234,7 @@ void Stabilizer::plan_frame(size_t position) {
     return;
   }
   r.smoothed_path = r.physics_path = plan[0];
-  r.correction = finite_or_zero(plan[0] - r.measured_path);
+  r.correction = plan[0] - r.measured_path;
   plan_past_.push_back(plan[0]);
   if (plan_past_.size() > 2) plan_past_.erase(plan_past_.begin());
 
@@ -244,7 +244,7 @@ void Stabilizer::plan_frame(size_t position) {
              settings_.border == BorderMode::kFill) {
     corrections_.clear();
     for (size_t j = 0; j < plan.size(); ++j)
-      corrections_.push_back(finite_or_zero(plan[j] - plan_window_[j]));
+      corrections_.push_back(plan[j] - plan_window_[j]);
     r.zoom = scheduled_zoom(corrections_, PathPlanner::crop_zoom(p.crop));
   } else {
     r.zoom = 1.0;
