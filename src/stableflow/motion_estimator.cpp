@@ -15,14 +15,57 @@ constexpr int kPyramidLevels = 3;
 // of the frame's width) and costs 40% less than 15x15, with the same
 // residual jitter on the synthetic clips (docs/benchmarks.md).
 const cv::Size kLkWindow(11, 11);
-// Corners are topped up when fewer than this share of max_features remain.
+// A cell's corners are topped up when fewer than this share of its part
+// of max_features remain.
 constexpr double kReplenishShare = 0.6;
+// goodFeaturesToTrack's default neighbourhood for the corner measure.
+constexpr int kCornerBlock = 3;
+// A cell whose best corner is under this share of the frame's best is
+// taken for flat and gets none.
+constexpr double kCellFloor = 0.002;
+// The grid on which a group of tracks' spread over the frame is counted.
+constexpr int kCoverageColumns = 8;
+constexpr int kCoverageRows = 6;
+// A group covering at least this share of another's cells is spread alike.
+constexpr double kComparableCoverage = 0.6;
+// Analysis px: nearer the prediction by this much is clearly nearer.
+constexpr double kClearlyNearer = 1.0;
+// Analysis px: a track within this of where the prediction puts it moved
+// with the predicted camera.
+constexpr double kPredictedMatch = 1.5;
+// Share of each frame's motion the prediction takes in: about a third of a
+// second's memory at 30 fps, shorter than any intended motion's start.
+constexpr double kPredictionRate = 0.1;
 
 cv::Point2f frame_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
 }
 
 }  // namespace
+
+CornerGrid::CornerGrid(const cv::Size& size, int columns, int rows)
+    : size_(size),
+      columns_(std::max(1, std::min(columns, size.width))),
+      rows_(std::max(1, std::min(rows, size.height))) {}
+
+// The cell whose rect() holds the pixel p is in: the largest column c with
+// floor(c * width / columns) <= x, and the same for the row.
+int CornerGrid::cell_of(const cv::Point2f& p) const {
+  const int x = std::clamp(static_cast<int>(std::floor(p.x)), 0, size_.width - 1);
+  const int y = std::clamp(static_cast<int>(std::floor(p.y)), 0, size_.height - 1);
+  const int col = ((x + 1) * columns_ - 1) / size_.width;
+  const int row = ((y + 1) * rows_ - 1) / size_.height;
+  return row * columns_ + col;
+}
+
+cv::Rect CornerGrid::rect(int cell) const {
+  const int col = cell % columns_, row = cell / columns_;
+  const int x0 = col * size_.width / columns_;
+  const int x1 = (col + 1) * size_.width / columns_;
+  const int y0 = row * size_.height / rows_;
+  const int y1 = (row + 1) * size_.height / rows_;
+  return {x0, y0, x1 - x0, y1 - y0};
+}
 
 LkMotionEstimator::LkMotionEstimator(const LkEstimatorSettings& settings)
     : settings_(settings) {}
@@ -31,26 +74,64 @@ void LkMotionEstimator::reset() {
   previous_size_ = cv::Size();
   previous_pyramid_.clear();
   previous_corners_.clear();
+  prediction_ = Similarity();
 }
 
+// The corners are sought cell by cell, each cell with its share of
+// max_features and a quality relative to its own best corner: a global
+// search takes the strongest corners, which cluster on the most textured
+// thing in view, and where that is a moving object (a hand turning a dark,
+// glossy cup before a plain wall) every track then follows it and the
+// camera seems to move with it.  A floor relative to the frame's best keeps
+// flat cells (a white wall's noise) empty.
 void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
-  const int wanted = settings_.max_features;
-  if (previous_corners_.size() >= kReplenishShare * wanted) return;
   if (gray.cols < 8 || gray.rows < 8) return;
+  const CornerGrid grid(gray.size());
+  const int per_cell =
+      std::max(1, settings_.max_features / grid.cells());
+  std::vector<int> counts(grid.cells(), 0);
+  for (const cv::Point2f& p : previous_corners_) ++counts[grid.cell_of(p)];
+  // A short cell is searched every frame, even one that stayed short (a
+  // plain wall's few marks): waiting 3 frames between searches there let
+  // the cup clip's camera path wander 29 px RMS instead of 23.
+  std::vector<unsigned char> search(grid.cells(), 0);
+  bool any = false;
+  for (int c = 0; c < grid.cells(); ++c) {
+    search[c] = counts[c] < kReplenishShare * per_cell;
+    any |= search[c] != 0;
+  }
+  if (!any) return;
+
   // Spread the corners: a minimum distance relative to the image keeps them
-  // from clustering on one textured object, which RANSAC would then follow;
-  // the mask keeps new corners away from the ones still tracked.
+  // from clustering inside a cell; the mask keeps new corners away from the
+  // ones still tracked.
   const double min_distance =
       std::max(4.0, std::min(gray.cols, gray.rows) / 40.0);
   mask_.create(gray.size(), CV_8U);
   mask_.setTo(255);
   for (const cv::Point2f& p : previous_corners_)
     cv::circle(mask_, p, static_cast<int>(min_distance), cv::Scalar(0), -1);
-  const int missing = wanted - static_cast<int>(previous_corners_.size());
-  cv::goodFeaturesToTrack(gray, fresh_, missing, settings_.quality,
-                          min_distance, mask_);
-  previous_corners_.insert(previous_corners_.end(), fresh_.begin(),
-                           fresh_.end());
+  cv::cornerMinEigenVal(gray, eigen_, kCornerBlock);
+  double frame_best = 0;
+  cv::minMaxLoc(eigen_, nullptr, &frame_best);
+  if (frame_best <= 0) return;
+  for (int c = 0; c < grid.cells(); ++c) {
+    if (!search[c]) continue;
+    const int missing = per_cell - counts[c];
+    const cv::Rect cell = grid.rect(c);
+    double cell_best = 0;
+    cv::minMaxLoc(eigen_(cell), nullptr, &cell_best);
+    const double floor = kCellFloor * frame_best;
+    fresh_.clear();
+    if (cell_best >= floor) {
+      const double quality =
+          std::max(settings_.quality * cell_best, floor) / cell_best;
+      cv::goodFeaturesToTrack(gray(cell), fresh_, missing, quality,
+                              min_distance, mask_(cell), kCornerBlock);
+    }
+    for (cv::Point2f p : fresh_)
+      previous_corners_.push_back(p + cv::Point2f(cell.x, cell.y));
+  }
 }
 
 MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
@@ -85,12 +166,20 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
       to_.push_back(tracked_[i]);
     }
     std::vector<unsigned char> mask;
-    result = fit_motion(from_, to_, gray.size(), settings_, &mask);
+    result = fit_motion(from_, to_, gray.size(), settings_, &mask, &prediction_);
+    if (result.valid)
+      prediction_ = prediction_ + (result.motion - prediction_) * kPredictionRate;
     // The inliers, where they landed, are the next frame's corners: they
-    // follow the background, and tracking them saves a corner search.
+    // follow the background, and tracking them saves a corner search.  The
+    // cells an object outvoted the background in are short of corners then,
+    // and get new ones (replenish_corners).  Keeping every track instead
+    // was measured worse: tracks at an object's edges slide with it and
+    // crowd the background out (a square crossing a fixed camera: 0.3 px
+    // of jitter added instead of 0.01).
     const cv::Rect inside(0, 0, gray.cols, gray.rows);
     for (size_t i = 0; i < mask.size(); ++i)
-      if (mask[i] && inside.contains(cv::Point(to_[i]))) inliers_here.push_back(to_[i]);
+      if (mask[i] && inside.contains(cv::Point(to_[i])))
+        inliers_here.push_back(to_[i]);
   }
   previous_corners_.swap(inliers_here);
   std::swap(previous_pyramid_, current_pyramid_);
@@ -150,11 +239,35 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
   return result;
 }
 
-MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
-                          const std::vector<cv::Point2f>& to,
-                          const cv::Size& size,
-                          const LkEstimatorSettings& settings,
-                          std::vector<unsigned char>* inliers_out) {
+namespace {
+
+MotionEstimate fit_one_group(const std::vector<cv::Point2f>& from,
+                             const std::vector<cv::Point2f>& to,
+                             const cv::Size& size,
+                             const LkEstimatorSettings& settings,
+                             std::vector<unsigned char>* inliers_out);
+
+// Cells of a fine grid holding at least one inlier: how much of the frame a
+// group of tracks is spread over.
+int covered_cells(const std::vector<cv::Point2f>& points,
+                  const std::vector<unsigned char>& inliers,
+                  const cv::Size& size) {
+  const CornerGrid grid(size, kCoverageColumns, kCoverageRows);
+  std::vector<unsigned char> hit(grid.cells(), 0);
+  for (size_t i = 0; i < points.size(); ++i)
+    if (inliers[i]) hit[grid.cell_of(points[i])] = 1;
+  return static_cast<int>(std::count(hit.begin(), hit.end(), 1));
+}
+
+}  // namespace
+
+namespace {
+
+MotionEstimate fit_one_group(const std::vector<cv::Point2f>& from,
+                             const std::vector<cv::Point2f>& to,
+                             const cv::Size& size,
+                             const LkEstimatorSettings& settings,
+                             std::vector<unsigned char>* inliers_out) {
   const MotionEstimate tight =
       fit_similarity(from, to, size, settings.model, settings.ransac_threshold,
                      settings.min_inliers, inliers_out);
@@ -171,6 +284,115 @@ MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
   if (inliers_out) inliers_out->swap(loose_mask);
   return loose;
 }
+
+}  // namespace
+
+namespace {
+
+// A candidate for the camera's motion: a group of tracks that agree, as a
+// mask over all the tracks.
+struct Group {
+  MotionEstimate estimate;
+  std::vector<unsigned char> mask;
+  int covered = 0;
+};
+
+// Fits the tracks picked by `pick` (all where empty) and maps the inlier
+// mask back onto all the tracks.
+Group fit_group(const std::vector<cv::Point2f>& from,
+                const std::vector<cv::Point2f>& to, const cv::Size& size,
+                const LkEstimatorSettings& settings,
+                const std::vector<unsigned char>& pick) {
+  Group g;
+  std::vector<cv::Point2f> some_from, some_to;
+  std::vector<size_t> index;
+  for (size_t i = 0; i < from.size(); ++i) {
+    if (!pick.empty() && !pick[i]) continue;
+    some_from.push_back(from[i]);
+    some_to.push_back(to[i]);
+    index.push_back(i);
+  }
+  g.mask.assign(from.size(), 0);
+  if (static_cast<int>(some_from.size()) < settings.min_inliers) return g;
+  std::vector<unsigned char> some_mask;
+  g.estimate = fit_one_group(some_from, some_to, size, settings, &some_mask);
+  for (size_t j = 0; j < index.size() && j < some_mask.size(); ++j)
+    g.mask[index[j]] = some_mask[j];
+  g.covered = covered_cells(to, g.mask, size);
+  return g;
+}
+
+// Where a track would land if the camera moved by m.
+cv::Point2f moved(const cv::Point2f& p, const Similarity& m,
+                  const cv::Point2f& centre) {
+  const double s = std::exp(m.log_scale);
+  const double c = s * std::cos(m.angle), n = s * std::sin(m.angle);
+  const cv::Point2f q = p - centre;
+  return centre + cv::Point2f(static_cast<float>(c * q.x - n * q.y + m.dx),
+                              static_cast<float>(n * q.x + c * q.y + m.dy));
+}
+
+// How far apart two motions are, in pixels at the frame's edge.
+double distance(const Similarity& a, const Similarity& b,
+                const cv::Size& size) {
+  const double radius = 0.5 * size.width;
+  const double ddx = a.dx - b.dx, ddy = a.dy - b.dy;
+  const double dturn = (a.angle - b.angle) * radius;
+  return std::sqrt(ddx * ddx + ddy * ddy + dturn * dturn);
+}
+
+// Whether `other` is taken for the camera over `current`: it is spread over
+// more of the frame, or nearly as much and clearly nearer the prediction.
+bool better_camera(const Group& other, const Group& current,
+                   const Similarity* prediction, const cv::Size& size) {
+  if (!other.estimate.valid) return false;
+  if (other.covered > current.covered) return true;
+  if (!prediction || other.covered < kComparableCoverage * current.covered)
+    return false;
+  return distance(other.estimate.motion, *prediction, size) + kClearlyNearer <
+         distance(current.estimate.motion, *prediction, size);
+}
+
+}  // namespace
+
+// The largest group of tracks that agree is not always the camera: an object
+// that fills a third of the view and is more textured than what is behind it
+// (a hand and a glossy cup before a wall, a printed box before a tablecloth)
+// gives more corners than the background.  Two more groups are fitted: what
+// the first left out, and the tracks that moved as the camera was predicted
+// to.  What the camera moves is the whole view, so a group spread over more
+// of the frame is taken for it; and a camera's motion changes smoothly while
+// an object's starts and stops, so of two groups spread alike the one
+// clearly nearer the prediction is.
+MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
+                          const std::vector<cv::Point2f>& to,
+                          const cv::Size& size,
+                          const LkEstimatorSettings& settings,
+                          std::vector<unsigned char>* inliers_out,
+                          const Similarity* prediction) {
+  Group best = fit_group(from, to, size, settings, {});
+  if (best.estimate.valid) {
+    std::vector<unsigned char> rest(from.size());
+    for (size_t i = 0; i < from.size(); ++i) rest[i] = !best.mask[i];
+    Group second = fit_group(from, to, size, settings, rest);
+    if (better_camera(second, best, prediction, size)) best = std::move(second);
+  }
+  if (best.estimate.valid && prediction) {
+    const cv::Point2f centre = frame_centre(size);
+    std::vector<unsigned char> near(from.size());
+    for (size_t i = 0; i < from.size(); ++i) {
+      const cv::Point2f d = moved(from[i], *prediction, centre) - to[i];
+      near[i] = d.dot(d) <= kPredictedMatch * kPredictedMatch;
+    }
+    Group predicted = fit_group(from, to, size, settings, near);
+    if (better_camera(predicted, best, prediction, size))
+      best = std::move(predicted);
+  }
+  best.estimate.features = static_cast<int>(from.size());
+  if (inliers_out) inliers_out->swap(best.mask);
+  return best.estimate;
+}
+
 
 namespace {
 

@@ -9,6 +9,20 @@
 
 namespace stableflow {
 
+// A grid over an image: cells for spreading corners over the frame and for
+// measuring how much of it a group of tracks covers.
+class CornerGrid {
+ public:
+  CornerGrid(const cv::Size& size, int columns = 4, int rows = 3);
+  int cells() const { return columns_ * rows_; }
+  int cell_of(const cv::Point2f& p) const;  // clamped into the grid
+  cv::Rect rect(int cell) const;
+
+ private:
+  cv::Size size_;
+  int columns_, rows_;
+};
+
 // One job: given consecutive gray analysis images, say how the camera moved.
 class MotionEstimator {
  public:
@@ -59,17 +73,24 @@ class LkMotionEstimator final : public MotionEstimator {
   std::vector<unsigned char> status_, back_status_;
   std::vector<float> errors_;
   std::vector<cv::Point2f> from_, to_, fresh_;
-  cv::Mat mask_;
+  cv::Mat mask_, eigen_;
+  // The camera's recent motion, smoothed: what fit_motion expects of it.
+  Similarity prediction_;
 };
 
 // fit_similarity at the tight threshold, then at the loose one if the tight
 // fit found too few inliers or kept under a third of the tracks (the loose
-// fit's answer is taken if it keeps more).
+// fit's answer is taken if it keeps more).  Then the tracks it left out, and
+// those that moved as `prediction` (the camera's recent motion, if given)
+// says, are fitted as other candidates, and the camera is the group spread
+// over most of the frame or, of groups spread alike, the one clearly
+// nearest the prediction (see the source for why).
 MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           const std::vector<cv::Point2f>& to,
                           const cv::Size& size,
                           const LkEstimatorSettings& settings,
-                          std::vector<unsigned char>* inliers_out);
+                          std::vector<unsigned char>* inliers_out,
+                          const Similarity* prediction = nullptr);
 
 // Fits a similarity between point sets (centred on the frame) with RANSAC
 // and reduces it to the given motion model.  Exposed for tests and tools.
