@@ -28,6 +28,10 @@
  * Output lags input by the look-ahead (as many frames as it covers at the
  * stream's rate), which the element reports in the LATENCY query; every
  * input frame comes out once, in order, with its own timestamps.
+ * Serialized events (tags, custom events) keep their place among the
+ * frames held: each goes out after the frames that came before it.  A GAP
+ * (frames a live source lost) brings the frames held out at once, ahead of
+ * it, and the path goes on after it.
  *
  * ## Example launch lines
  * |[
@@ -167,6 +171,19 @@ struct GstStableflowState
     bool mappable;
   };
   std::deque < Held > held;
+  /* Serialized events that came while frames were held, each with how many
+   * frames had come in before it: it goes downstream once as many have
+   * gone out, so that it keeps its place among the frames. */
+  struct HeldEvent
+  {
+    GstEvent *event;
+    guint64 after_frames;
+  };
+  std::deque < HeldEvent > events;
+  guint64 frames_in = 0, frames_out = 0;
+  /* A GAP said frames are missing: the next one does not follow the last
+   * one seen. */
+  bool after_gap = false;
   std::optional < stableflow::FrameResult > current;  /* being rendered */
   stableflow::PreviousFrameFill fill;  /* border=fill's last output */
   GstClockTime reported_latency = GST_CLOCK_TIME_NONE;
@@ -192,6 +209,22 @@ struct GstStableflowState
     for (Held & h:held)
       gst_buffer_unref (h.buffer);
     held.clear ();
+    frames_out = frames_in;
+  }
+
+  /* Drops the events held.  A sticky one (a tag, stream-start) still
+   * describes the stream after a flush: it is stored on `srcpad`, to go out
+   * before the next buffer, as a queue does on a flush. */
+  void drop_events (GstPad * srcpad)
+  {
+    for (HeldEvent & e:events) {
+      if (srcpad && GST_EVENT_IS_STICKY (e.event) &&
+          GST_EVENT_TYPE (e.event) != GST_EVENT_SEGMENT &&
+          GST_EVENT_TYPE (e.event) != GST_EVENT_EOS)
+        gst_pad_store_sticky_event (srcpad, e.event);
+      gst_event_unref (e.event);
+    }
+    events.clear ();
   }
 };
 
@@ -659,8 +692,10 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
   if (GST_BUFFER_PTS_IS_VALID (buffer))
     timestamp = (double) GST_BUFFER_PTS (buffer) / GST_SECOND;
   const bool discontinuous = st->seen_first_buffer &&
-      GST_BUFFER_FLAG_IS_SET (buffer, GST_BUFFER_FLAG_DISCONT);
+      (st->after_gap || GST_BUFFER_FLAG_IS_SET (buffer,
+          GST_BUFFER_FLAG_DISCONT));
   st->seen_first_buffer = true;
+  st->after_gap = false;
 
   GstVideoFrame frame;
   stableflow::AnalysisInput input_plane;
@@ -687,6 +722,7 @@ gst_stableflow_submit_input_buffer (GstBaseTransform * trans,
   }
 
   st->held.push_back ({buffer, mapped});
+  st->frames_in++;
   return GST_FLOW_OK;
 }
 
@@ -733,6 +769,7 @@ gst_stableflow_render (GstStableflow * self,
 
   const GstStableflowState::Held oldest = st->held.front ();
   st->held.pop_front ();
+  st->frames_out++;
   GstBuffer *input = oldest.buffer;
 
   /* A buffer that does not hold a whole frame goes on as it came. */
@@ -763,6 +800,23 @@ gst_stableflow_render (GstStableflow * self,
   return ret;
 }
 
+/* Sends downstream the held events whose frames before them have all gone
+ * out (the base class pushed the last of them since the previous call). */
+static void
+gst_stableflow_release_events (GstStableflow * self)
+{
+  GstStableflowState *st = self->state;
+  while (!st->events.empty () &&
+      st->events.front ().after_frames <= st->frames_out) {
+    GstEvent *event = st->events.front ().event;
+    st->events.pop_front ();
+    GST_LOG_OBJECT (self, "releasing %" GST_PTR_FORMAT, event);
+    if (!GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (GST_BASE_TRANSFORM
+            (self), event))
+      GST_DEBUG_OBJECT (self, "an event held was not handled downstream");
+  }
+}
+
 static GstFlowReturn
 gst_stableflow_generate_output (GstBaseTransform * trans, GstBuffer ** outbuf)
 {
@@ -770,6 +824,7 @@ gst_stableflow_generate_output (GstBaseTransform * trans, GstBuffer ** outbuf)
   GstStableflowState *st = self->state;
 
   *outbuf = NULL;
+  gst_stableflow_release_events (self);
   if (!st->stabilizer || st->held.empty ())
     return GST_FLOW_OK;
   std::optional < stableflow::FrameResult > result;
@@ -812,18 +867,18 @@ gst_stableflow_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
   return warped ? GST_FLOW_OK : GST_FLOW_ERROR;
 }
 
-/* Pushes every held frame downstream (end of stream, new caps, new
- * segment): the last frames are smoothed over the frames that exist. */
+/* Pushes every held frame downstream, each followed by the events that
+ * came after it: the last frames are smoothed over the frames that exist.
+ * The path goes on from there. */
 static GstFlowReturn
-gst_stableflow_drain (GstStableflow * self)
+gst_stableflow_push_held (GstStableflow * self)
 {
   GstStableflowState *st = self->state;
   GstFlowReturn ret = GST_FLOW_OK;
 
-  if (!st->stabilizer)
-    return GST_FLOW_OK;
   GST_DEBUG_OBJECT (self, "draining %zu frames", st->held.size ());
-  while (!st->held.empty ()) {
+  gst_stableflow_release_events (self);
+  while (st->stabilizer && !st->held.empty ()) {
     std::optional < stableflow::FrameResult > result;
     if (!gst_stableflow_guarded (self, "smooth the camera path", [&] {
           result = st->stabilizer->pop (true);})) {
@@ -839,8 +894,27 @@ gst_stableflow_drain (GstStableflow * self)
     ret = gst_pad_push (GST_BASE_TRANSFORM_SRC_PAD (self), outbuf);
     if (ret != GST_FLOW_OK)
       break;
+    gst_stableflow_release_events (self);
   }
+  /* What a failed push left (flushing, an error downstream) is dropped,
+   * with the stabilizer's record of it: held frames and the stabilizer's
+   * pending ones must stay one for one. */
+  if (st->stabilizer && st->stabilizer->pending () > 0)
+    st->stabilizer->reset ();
   st->drop_held ();
+  st->drop_events (GST_BASE_TRANSFORM_SRC_PAD (self));
+  return ret;
+}
+
+/* End of stream, new caps, new segment: every held frame goes out, and the
+ * next frame starts a new path. */
+static GstFlowReturn
+gst_stableflow_drain (GstStableflow * self)
+{
+  GstStableflowState *st = self->state;
+  if (!st->stabilizer)
+    return GST_FLOW_OK;
+  const GstFlowReturn ret = gst_stableflow_push_held (self);
   st->stabilizer->reset ();
   st->fill.reset ();
   st->seen_first_buffer = false;
@@ -852,6 +926,8 @@ gst_stableflow_flush (GstStableflow * self)
 {
   GstStableflowState *st = self->state;
   st->drop_held ();
+  st->drop_events (GST_BASE_TRANSFORM_SRC_PAD (self));
+  st->after_gap = false;
   if (st->stabilizer)
     st->stabilizer->reset ();
   st->fill.reset ();
@@ -862,19 +938,39 @@ static gboolean
 gst_stableflow_sink_event (GstBaseTransform * trans, GstEvent * event)
 {
   GstStableflow *self = GST_STABLEFLOW (trans);
+  GstStableflowState *st = self->state;
 
   switch (GST_EVENT_TYPE (event)) {
     case GST_EVENT_EOS:
     case GST_EVENT_SEGMENT:
     case GST_EVENT_CAPS:
       /* Before the event goes on: frames held must come out ahead of it. */
-      if (!self->state->held.empty ())
+      if (!st->held.empty ())
         gst_stableflow_drain (self);
+      break;
+    case GST_EVENT_GAP:
+      /* Frames are missing (a live source lost them): the frames held come
+       * out now, before the gap, rather than wait for frames after it and
+       * come out after time moved on.  The path goes on; the next frame's
+       * motion is unknown. */
+      if (!st->held.empty ())
+        gst_stableflow_push_held (self);
+      st->after_gap = st->seen_first_buffer;
       break;
     case GST_EVENT_FLUSH_STOP:
       gst_stableflow_flush (self);
       break;
     default:
+      /* Any other serialized event (a tag, a custom event) keeps its place
+       * among the frames: it waits for those that came before it.  (Held
+       * events never outlast the frames before them, so with no frame held
+       * there is none to wait behind.) */
+      if (GST_EVENT_IS_SERIALIZED (event) && !st->held.empty ()) {
+        GST_LOG_OBJECT (self, "holding %" GST_PTR_FORMAT " behind %zu frames",
+            event, st->held.size ());
+        st->events.push_back ({event, st->frames_in});
+        return TRUE;
+      }
       break;
   }
   return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
@@ -945,6 +1041,8 @@ gst_stableflow_stop (GstBaseTransform * trans)
     self->state->stats = NULL;
   }
   self->state->drop_held ();
+  self->state->drop_events (NULL);
+  self->state->after_gap = false;
   self->state->stabilizer.reset ();
   self->state->fill.reset ();
   self->state->delay_frames.store (-1);
@@ -1128,6 +1226,7 @@ gst_stableflow_finalize (GObject * object)
 {
   GstStableflow *self = GST_STABLEFLOW (object);
   self->state->drop_held ();
+  self->state->drop_events (NULL);
   delete self->state;
   g_free (self->stats_file);
   G_OBJECT_CLASS (parent_class)->finalize (object);

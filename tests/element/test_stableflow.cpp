@@ -1622,6 +1622,229 @@ GST_START_TEST (test_the_plan_holds_a_walking_sway)
 
 GST_END_TEST;
 
+/* ---- serialized events among held frames ---- */
+
+/* What leaves stableflow's src pad, in order: "buffer N" (N the frame's
+ * PTS in frames), "gap N", "tag TITLE", "custom NAME", "eos".  Caps,
+ * segment and stream-start are left out. */
+typedef std::vector < std::string > Downstream;
+
+static GstPadProbeReturn
+record_downstream (G_GNUC_UNUSED GstPad * pad, GstPadProbeInfo * info,
+    gpointer data)
+{
+  Downstream *seen = (Downstream *) data;
+  if (info->type & GST_PAD_PROBE_TYPE_BUFFER) {
+    GstBuffer *buf = GST_PAD_PROBE_INFO_BUFFER (info);
+    seen->push_back ("buffer " +
+        std::to_string (GST_BUFFER_PTS (buf) / FRAME_DURATION));
+    return GST_PAD_PROBE_OK;
+  }
+  GstEvent *ev = GST_PAD_PROBE_INFO_EVENT (info);
+  switch (GST_EVENT_TYPE (ev)) {
+    case GST_EVENT_GAP:{
+      GstClockTime start;
+      gst_event_parse_gap (ev, &start, NULL);
+      seen->push_back ("gap " + std::to_string (start / FRAME_DURATION));
+      break;
+    }
+    case GST_EVENT_TAG:{
+      GstTagList *tags;
+      gchar *title = NULL;
+      gst_event_parse_tag (ev, &tags);
+      gst_tag_list_get_string (tags, GST_TAG_TITLE, &title);
+      seen->push_back (std::string ("tag ") + (title ? title : "?"));
+      g_free (title);
+      break;
+    }
+    case GST_EVENT_CUSTOM_DOWNSTREAM:
+    case GST_EVENT_CUSTOM_DOWNSTREAM_OOB:
+      seen->push_back (std::string ("custom ") +
+          gst_structure_get_name (gst_event_get_structure (ev)));
+      break;
+    case GST_EVENT_EOS:
+      seen->push_back ("eos");
+      break;
+    default:
+      break;
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+static void
+watch_downstream (GstHarness * h, Downstream * seen)
+{
+  GstPad *src = gst_element_get_static_pad (h->element, "src");
+  gst_pad_add_probe (src, (GstPadProbeType) (GST_PAD_PROBE_TYPE_BUFFER |
+          GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM), record_downstream, seen, NULL);
+  gst_object_unref (src);
+}
+
+/* Pushes frames first .. end - 1, each with its own PTS and view. */
+static void
+push_frames (GstHarness * h, const GstVideoInfo * info, guint first, guint end)
+{
+  for (guint i = first; i < end; ++i)
+    fail_unless_equals_int (gst_harness_push (h, make_frame (info,
+                shaken_view (info, i), i)), GST_FLOW_OK);
+}
+
+static std::string
+joined (const Downstream & seen)
+{
+  std::string s;
+  for (const std::string & item:seen)
+    s += (s.empty ()? "" : ", ") + item;
+  return s;
+}
+
+/* Fails unless `seen` is `expected`, showing both. */
+static void
+check_downstream (const Downstream & seen, const Downstream & expected,
+    const gchar * when)
+{
+  fail_unless (seen == expected, "%s: downstream saw\n  %s\nexpected\n  %s",
+      when, joined (seen).c_str (), joined (expected).c_str ());
+}
+
+/* "buffer first" .. "buffer end - 1" after what `into` holds. */
+static void
+expect_buffers (Downstream & into, guint first, guint end)
+{
+  for (guint i = first; i < end; ++i)
+    into.push_back ("buffer " + std::to_string (i));
+}
+
+static GstEvent *
+custom_event (const gchar * name, GstEventType type =
+    GST_EVENT_CUSTOM_DOWNSTREAM)
+{
+  return gst_event_new_custom (type, gst_structure_new_empty (name));
+}
+
+static GstEvent *
+tag_event (const gchar * title)
+{
+  return gst_event_new_tag (gst_tag_list_new (GST_TAG_TITLE, title, NULL));
+}
+
+/* A live source announces frames it lost (RTP packets that never came)
+ * with a GAP while stableflow holds its 7 frames.  The frames before the
+ * gap must reach downstream before it, and at once: were they kept for
+ * the frames after the gap, they would come out after time moved on (a
+ * synced sink drops them as late, a muxer sees time go back). */
+GST_START_TEST (test_a_gap_comes_after_the_frames_before_it)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  Downstream seen, expected;
+  watch_downstream (h, &seen);
+
+  push_frames (h, &info, 0, 20);
+  expect_buffers (expected, 0, 13);
+  check_downstream (seen, expected, "before the gap (7 frames held)");
+
+  /* Frames 20 .. 24 lost. */
+  fail_unless (gst_harness_push_event (h, gst_event_new_gap (20 *
+              FRAME_DURATION, 5 * FRAME_DURATION)));
+  expect_buffers (expected, 13, 20);
+  expected.push_back ("gap 20");
+  check_downstream (seen, expected, "right after the gap");
+
+  push_frames (h, &info, 25, 45);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  expect_buffers (expected, 25, 45);
+  expected.push_back ("eos");
+  check_downstream (seen, expected, "at the end");
+
+  /* The path goes on across the gap (the figures count on, no restart),
+   * and the motion between frame 19 and frame 25 is not taken as one
+   * frame's shake. */
+  fail_unless_equals_int (gst_harness_buffers_in_queue (h), 40);
+  for (guint i = 0; i < 40; ++i) {
+    GstBuffer *buf = gst_harness_pull (h);
+    fail_unless_equals_int (int_figure (buf, "frame"), i);
+    if (i == 20)
+      fail_unless_equals_int (int_figure (buf, "motion-valid"), 0);
+    if (i > 21)
+      fail_unless (correction_size (buf) > 0.0, "frame %u uncorrected", i);
+    gst_buffer_unref (buf);
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Tags and custom events keep their place among held frames: each comes
+ * after the frames pushed before it and before the frames pushed after
+ * it; EOS brings out the frames and events held, in order; an
+ * out-of-band event overtakes the frames. */
+GST_START_TEST (test_tags_and_custom_events_keep_their_place)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 160, 120);
+  GstHarness *h = harness_for (&info);
+  Downstream seen, expected;
+  watch_downstream (h, &seen);
+
+  push_frames (h, &info, 0, 10);
+  fail_unless (gst_harness_push_event (h, tag_event ("from frame 10")));
+  fail_unless (gst_harness_push_event (h, custom_event ("after-frame-9")));
+  fail_unless (gst_harness_push_event (h, custom_event ("out-of-band",
+              GST_EVENT_CUSTOM_DOWNSTREAM_OOB)));
+  expect_buffers (expected, 0, 3);
+  expected.push_back ("custom out-of-band");
+  check_downstream (seen, expected, "with frames 3 .. 9 held");
+
+  push_frames (h, &info, 10, 20);
+  fail_unless (gst_harness_push_event (h, custom_event ("after-frame-19")));
+  push_frames (h, &info, 20, 22);
+  fail_unless (gst_harness_push_event (h, custom_event ("after-frame-21")));
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  expect_buffers (expected, 3, 10);
+  expected.push_back ("tag from frame 10");
+  expected.push_back ("custom after-frame-9");
+  expect_buffers (expected, 10, 20);
+  expected.push_back ("custom after-frame-19");
+  expect_buffers (expected, 20, 22);
+  expected.push_back ("custom after-frame-21");
+  expected.push_back ("eos");
+  check_downstream (seen, expected, "at the end");
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* A flush drops the frames held and the events among them; a tag among
+ * them still describes the stream after the flush (tags are sticky), so it
+ * goes out before the next frame. */
+GST_START_TEST (test_flush_drops_the_events_held)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  GstHarness *h = harness_for (&info);
+  Downstream seen, expected;
+  watch_downstream (h, &seen);
+
+  push_frames (h, &info, 0, 10);
+  fail_unless (gst_harness_push_event (h, custom_event ("flushed")));
+  fail_unless (gst_harness_push_event (h, tag_event ("kept")));
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_start ()));
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_stop (TRUE)));
+  GstSegment segment;
+  gst_segment_init (&segment, GST_FORMAT_TIME);
+  fail_unless (gst_harness_push_event (h, gst_event_new_segment (&segment)));
+  push_frames (h, &info, 0, 3);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+
+  expect_buffers (expected, 0, 3);
+  expected.push_back ("tag kept");
+  expect_buffers (expected, 0, 3);
+  expected.push_back ("eos");
+  check_downstream (seen, expected, "after the flush");
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 static Suite *
 stableflow_suite (void)
 {
@@ -1651,6 +1874,9 @@ stableflow_suite (void)
   tcase_add_test (tc, test_latency_message_on_rate_change);
   tcase_add_test (tc, test_eos_drains_a_stream_shorter_than_the_window);
   tcase_add_test (tc, test_flush_drops_held_frames_and_resets);
+  tcase_add_test (tc, test_a_gap_comes_after_the_frames_before_it);
+  tcase_add_test (tc, test_tags_and_custom_events_keep_their_place);
+  tcase_add_test (tc, test_flush_drops_the_events_held);
   tcase_add_test (tc, test_featureless_stream_passes_unchanged);
   tcase_add_test (tc, test_property_changes_while_streaming);
   tcase_add_test (tc, test_window_is_fixed_while_playing);
