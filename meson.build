@@ -26,6 +26,7 @@ system_plugins_dir = gst_dep.get_variable(pkgconfig : 'pluginsdir')
 subdir('src')
 subdir('gst')
 subdir('tools')
+subdir('relay')
 if get_option('tests').allowed()
   subdir('tests')
 endif
