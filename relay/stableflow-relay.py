@@ -187,6 +187,11 @@ def h264_encoder(bitrate_kbps):
         Gst.util_set_object_arg(enc, "tune", "zerolatency")
         Gst.util_set_object_arg(enc, "speed-preset", "ultrafast")
         enc.set_property("key-int-max", KEY_INTERVAL_FRAMES)
+        # One slice a frame: zerolatency's sliced threads cut each frame
+        # in slices, and ffmpeg (behind many recorders) was seen to decode
+        # all but the last of them wrong over RTSP.  Ultrafast on one
+        # thread keeps up with 1080p30.
+        enc.set_property("threads", 1)
         return enc
     enc = Gst.ElementFactory.make("openh264enc", None)
     if enc is not None:

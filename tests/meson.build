@@ -49,6 +49,19 @@ if example_python.found()
     args : [files('examples/test_file_to_file.py')],
     env : file_env, suite : 'examples', timeout : 300,
     depends : gst_plugin)
+
+  # stableflow-relay on loopback with real parts: test cameras (RTSP
+  # servers of shaky H.264 and AAC), the relay from the build tree, ffmpeg
+  # and rtspsrc as its clients.  Timing at the live rate and the network:
+  # not under valgrind or the sanitizers.
+  relay_env = environment()
+  relay_env.set('GST_PLUGIN_SYSTEM_PATH_1_0', '')
+  relay_env.set('GST_PLUGIN_PATH_1_0', plugin_build_dir + ':' + system_plugins_dir)
+  relay_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'test_relay.registry')
+  test('test_relay', example_python,
+    args : [files('relay/test_relay.py'), relay_script],
+    env : relay_env, suite : 'relay', timeout : 180,
+    depends : gst_plugin)
 endif
 
 # `meson test --setup sanitize` in a build configured with
@@ -78,7 +91,7 @@ sanitizer_env.set('G_DEBUG', 'gc-friendly')
 # the pointers held by threads that do not exist in the child.
 sanitizer_env.set('CK_FORK', 'no')
 add_test_setup('sanitize', env : sanitizer_env,
-  exclude_suites : ['tools', 'examples', 'live'],
+  exclude_suites : ['tools', 'examples', 'live', 'relay'],
   timeout_multiplier : 3)
 
 # `meson test --setup valgrind --suite element`: memcheck, with definite
@@ -105,6 +118,6 @@ if valgrind.found()
       '--suppressions=' + meson.current_source_dir() / 'valgrind' / 'system.supp',
     ],
     env : valgrind_env,
-    exclude_suites : ['tools', 'examples', 'live'],
+    exclude_suites : ['tools', 'examples', 'live', 'relay'],
     timeout_multiplier : 10)
 endif
