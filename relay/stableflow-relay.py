@@ -156,15 +156,15 @@ def check_stableflow_settings(camera):
             raise ConfigError("%s: stableflow has no property %r (the "
                               "relay's own: %s)" % (where, key,
                                                     ", ".join(RELAY_KEYS)))
+        if not in_range(spec, value):
+            raise ConfigError("%s: %s=%s: out of range [%s, %s]" % (
+                where, key, value, spec.minimum, spec.maximum))
         try:
             # Parsed as gst-launch-1.0 parses it.
             Gst.parse_launchv(["stableflow", "%s=%s" % (key, value)])
         except GLib.Error as e:
             raise ConfigError("%s: %s=%s: %s" % (where, key, value,
                                                  e.message))
-        if not in_range(spec, value):
-            raise ConfigError("%s: %s=%s: out of range [%s, %s]" % (
-                where, key, value, spec.minimum, spec.maximum))
 
 
 def in_range(spec, value):

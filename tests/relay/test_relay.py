@@ -19,6 +19,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
@@ -401,9 +402,36 @@ def check_four_cameras(relay, names):
     log("four cameras: 60 frames from each of %s", ", ".join(names))
 
 
+def check_bad_configs(relay_program, folder):
+    """A config the relay cannot follow stops it at once, status 2, with
+    one line that says where."""
+    path = os.path.join(folder, "cameras.conf")
+    cases = [
+        ("gate rtsp://127.0.0.1:1/a\nyard rtsp://127.0.0.1:1/b nosuch=1\n",
+         r"cameras.conf:2: camera 'yard': stableflow has no property "
+         r"'nosuch'"),
+        ("gate rtsp://127.0.0.1:1/a lookahead=20\n",
+         r"cameras.conf:1: camera 'gate': lookahead=20: out of range"),
+        ("gate rtsp://127.0.0.1:1/a tripod=maybe\n",
+         r"cameras.conf:1: camera 'gate': tripod=maybe: could not set"),
+        ("gate http://127.0.0.1/a\n", r"no camera left to relay"),
+    ]
+    for text, expected in cases:
+        with open(path, "w") as f:
+            f.write(text)
+        run = subprocess.run([relay_program, "--port", "0", "--config",
+                              path], capture_output=True, text=True,
+                             timeout=30)
+        assert run.returncode == 2 and re.search(expected, run.stderr), \
+            "config %r: status %d, %r" % (text, run.returncode, run.stderr)
+    log("bad configs: refused with a line each")
+
+
 def main():
     relay_program = sys.argv[1]
     Gst.init(None)
+    with tempfile.TemporaryDirectory() as folder:
+        check_bad_configs(relay_program, folder)
     cam, others = Camera(["cam"]), Camera(["c2", "c3", "c4"])
     relay = client = None
     try:
