@@ -9,10 +9,12 @@ whole second; the sound has a tick at every whole second.  A client that
 finds the square's turns and the ticks on its own clock can tell how far
 picture and sound are apart.
 
-Usage: camera.py PORT PATH [PATH ...]   (PORT 0: any free port)
-Prints the port it listens on, then serves until its stdin closes.
+Usage: camera.py [--size WxH] PORT PATH [PATH ...]   (PORT 0: any free port)
+Prints the port it listens on, then serves until its stdin closes.  The
+picture is 320x240 unless --size says otherwise; the marker scales with its
+width.
 """
-import sys
+import argparse
 
 import gi
 
@@ -20,8 +22,8 @@ gi.require_version("Gst", "1.0")
 gi.require_version("GstRtspServer", "1.0")
 from gi.repository import GLib, Gst, GstRtspServer  # noqa: E402
 
-WIDTH, HEIGHT, FPS = 320, 240, 30
-# The marker square, in the scene (so that it shakes with it).
+FPS = 30
+# The marker square at 320x240, in the scene (so that it shakes with it).
 MARKER = (16, 88, 64)       # x, y, side
 TICK_HZ = 2000
 
@@ -33,8 +35,8 @@ def aac_encoder():
     raise SystemExit("camera: no AAC encoder (voaacenc, avenc_aac)")
 
 
-def launch(seed):
-    x, y, side = MARKER
+def launch(seed, width, height):
+    x, y, side = (v * width // 320 for v in MARKER)
     return (
         "( compositor name=mix background=black "
         "sink_1::xpos=%d sink_1::ypos=%d sink_1::width=%d sink_1::height=%d "
@@ -44,7 +46,7 @@ def launch(seed):
         # One slice a frame (threads=1), as most cameras send: ffmpeg
         # decodes x264's sliced frames wrong over RTSP.
         "! x264enc tune=zerolatency speed-preset=ultrafast key-int-max=15 "
-        "threads=1 bitrate=1000 ! rtph264pay name=pay0 pt=96 config-interval=-1 "
+        "threads=1 bitrate=%d ! rtph264pay name=pay0 pt=96 config-interval=-1 "
         "videotestsrc is-live=true pattern=pinwheel "
         "! video/x-raw,width=%d,height=%d,framerate=%d/1 ! mix.sink_0 "
         "videotestsrc is-live=true pattern=blink "
@@ -52,27 +54,33 @@ def launch(seed):
         "audiotestsrc is-live=true wave=ticks freq=%d sine-periods-per-tick=40 "
         "tick-interval=1000000000 ! audio/x-raw,rate=48000,channels=1 "
         "! audioconvert ! %s ! rtpmp4gpay name=pay1 pt=97 )"
-        % (x, y, side, side, WIDTH, HEIGHT, FPS, seed, WIDTH, HEIGHT, FPS,
+        % (x, y, side, side, width, height, FPS, seed,
+           # 1 Mbit/s at 320x240, as much a pixel at other sizes
+           1000 * width * height // (320 * 240), width, height, FPS,
            side, side, TICK_HZ, aac_encoder()))
 
 
 def main():
-    if len(sys.argv) < 3:
-        raise SystemExit(__doc__)
+    p = argparse.ArgumentParser(description="A shaky test camera on RTSP.")
+    p.add_argument("--size", default="320x240")
+    p.add_argument("port")
+    p.add_argument("paths", nargs="+")
+    args = p.parse_args()
+    width, height = (int(v) for v in args.size.split("x"))
     Gst.init(None)
     server = GstRtspServer.RTSPServer()
     server.set_address("127.0.0.1")
-    server.set_service(sys.argv[1])
+    server.set_service(args.port)
     mounts = server.get_mount_points()
-    for seed, path in enumerate(sys.argv[2:], 5):
+    for seed, path in enumerate(args.paths, 5):
         factory = GstRtspServer.RTSPMediaFactory()
-        factory.set_launch(launch(seed))
+        factory.set_launch(launch(seed, width, height))
         # One stream however many clients: the relay and a test's direct
         # client see the same frames.
         factory.set_shared(True)
         mounts.add_factory("/" + path, factory)
     if server.attach(None) == 0:
-        raise SystemExit("camera: cannot listen on port %s" % sys.argv[1])
+        raise SystemExit("camera: cannot listen on port %s" % args.port)
     print(server.get_bound_port(), flush=True)
     loop = GLib.MainLoop()
     # The test closed our stdin or died: a camera must not outlive it.

@@ -35,9 +35,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CAMERA = os.path.join(HERE, "camera.py")
 WIDTH, HEIGHT, FPS = 320, 240, 30
 FRAME = 1.0 / FPS
-# Where the camera's marker square is in a picture the relay serves (the
-# scene's square, through the camera's and stableflow's zooms), well inside
-# it: the test reads its brightness there.
+# stableflow's live look-ahead: 7 frames at 30 fps.
+LOOKAHEAD = 7 * FRAME
+# Where the camera's marker square is in a 320x240 picture the relay serves
+# (the scene's square, through the camera's and stableflow's zooms), well
+# inside it: the test reads its brightness there.  It scales with the width.
 MARKER_BOX = (16, 108, 24, 24)      # x, y, width, height
 
 
@@ -90,12 +92,13 @@ class Camera:
     """A test camera process serving `paths`; killed, as a camera losing
     power, and started again on the same port."""
 
-    def __init__(self, paths):
-        self.paths, self.port, self.proc = paths, 0, None
+    def __init__(self, paths, size="320x240"):
+        self.paths, self.size, self.port, self.proc = paths, size, 0, None
 
     def start(self):
         self.proc = subprocess.Popen(
-            [sys.executable, CAMERA, str(self.port)] + self.paths,
+            [sys.executable, CAMERA, "--size", self.size, str(self.port)] +
+            self.paths,
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         ready, _, _ = select.select([self.proc.stdout], [], [], 20)
         line = self.proc.stdout.readline() if ready else ""
@@ -113,11 +116,11 @@ class Camera:
 
 
 class Relay:
-    def __init__(self, relay, cameras):
+    def __init__(self, relay, cameras, echo=True):
         self.proc = subprocess.Popen(
             [relay, "--port", "0"] + cameras, stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE, text=True)
-        self.log = LineReader(self.proc.stderr, "  relay| ")
+        self.log = LineReader(self.proc.stderr, "  relay| " if echo else None)
         m = self.log.wait_for(r"serving on \S+ port (\d+)", 20)
         assert m, "the relay did not start serving in 20 s"
         self.port = int(m.group(1))
@@ -232,7 +235,7 @@ class Client:
         # GRAY8 rows are padded to 4 bytes.
         stride = (w + 3) // 4 * 4
         pixels = np.frombuffer(info.data, np.uint8)[:stride * h]
-        x, y, bw, bh = MARKER_BOX
+        x, y, bw, bh = (v * w // 320 for v in MARKER_BOX)
         level = pixels.reshape(h, stride)[y:y + bh, x:x + bw].mean()
         buf.unmap(info)
         with self.lock:
@@ -268,15 +271,17 @@ class Client:
             time.sleep(0.05)
         return self.n_frames() >= count
 
-    def marker_turns(self, since):
-        """Times (client clock) at which the marker turned, from `since`."""
+    def marker_turns(self, since, arrivals=False):
+        """Times (client clock) at which the marker turned, from `since`;
+        with `arrivals`, (when the frame arrived, whether it turned white)
+        instead."""
         with self.lock:
             frames = [f for f in self.frames if f[0] >= since]
         turns, state = [], None
-        for t, _, level in frames:
+        for t, arrival, level in frames:
             now = level > 128
             if state is not None and now != state:
-                turns.append(t)
+                turns.append((arrival, now) if arrivals else t)
             state = now
         return turns
 
@@ -305,6 +310,20 @@ def av_offsets(client, since):
             if abs(nearest - t) < 0.5:
                 offsets.append(t - nearest)
     return offsets
+
+
+def added_latency(direct, relayed):
+    """How much later each turn of the marker reached the client through
+    the relay than the client of the camera itself (seconds), matched by
+    the way it turned (the square turns white every other second)."""
+    seen = direct.marker_turns(0, arrivals=True)
+    added = []
+    for arrival, white in relayed.marker_turns(0, arrivals=True):
+        earlier = [arrival - a for a, w in seen
+                   if w == white and 0 <= arrival - a < 1.5]
+        if earlier:
+            added.append(min(earlier))
+    return added
 
 
 # ---- the checks ----
@@ -351,6 +370,24 @@ def check_sound_with_picture(client, since, what, seconds=25):
         " ".join("%+.0f" % (1000 * o) for o in offsets))
     assert settled, "%s: picture and sound not within a frame (%.0f ms) " \
         "in %d s" % (what, 1000 * FRAME, seconds)
+
+
+def check_added_latency(direct, relayed):
+    """The picture through the relay is late by what the relay holds:
+    stableflow's look-ahead (7 frames, 233 ms), plus decoding and encoding.
+    (Its jitter buffer holds only packets that come out of order: the
+    relay does not wait on the clock.)"""
+    added = added_latency(direct, relayed)
+    log("latency added by the relay: %s ms (a marker turn at the camera's "
+        "client and at the relay's; the issue's target: at most %.0f ms)",
+        " ".join("%.0f" % (1000 * a) for a in added),
+        1000 * (LOOKAHEAD + 0.1))
+    assert len(added) >= 3, "only %d marker turns matched" % len(added)
+    median = sorted(added)[len(added) // 2]
+    # Below the look-ahead, frames would not have been held; the upper
+    # bound is generous (a loaded 2-core machine), the figure is logged.
+    assert LOOKAHEAD <= median <= LOOKAHEAD + 0.5, \
+        "the relay adds %.0f ms" % (1000 * median)
 
 
 def check_camera_restart(camera, relay, client):
@@ -452,12 +489,16 @@ def main():
         check_stabilized(cam, relay)
 
         client = Client(relay.url("cam"))
+        direct = Client(cam.url("cam"))
         client.play()
+        direct.play()
         assert client.wait_frames(1, 20), "rtspsrc got no frame in 20 s"
         start = client.frames[0][0]
         assert client.wait_frames(8 * FPS, 20), "rtspsrc: %d frames in " \
             "20 s" % client.n_frames()
         check_sound_with_picture(client, start, "through the relay")
+        check_added_latency(direct, client)
+        direct.stop()
 
         resumed = check_camera_restart(cam, relay, client)
         check_sound_with_picture(client, resumed,
