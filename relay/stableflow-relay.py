@@ -253,6 +253,7 @@ class Camera:
         self.last_frame_at = 0.0
         self.frames = 0
         self.last_error = None
+        self.failures = 0            # attempts since the last one told
         self.encoder = None
         self.bitrate_bytes = 0
         self.bitrate_started = None
@@ -278,7 +279,10 @@ class Camera:
         self.state = "connecting"
         self.started_at = self.last_frame_at = time.monotonic()
         self.bitrate_bytes, self.bitrate_started = 0, None
-        log.info("camera %r: connecting to %s", self.name, self.config.url)
+        # Told once; the retries of a camera that is down are told by
+        # restart().
+        log.log(logging.INFO if self.last_error is None else logging.DEBUG,
+                "camera %r: connecting to %s", self.name, self.config.url)
         if pipeline.set_state(Gst.State.PLAYING) == \
                 Gst.StateChangeReturn.FAILURE:
             self.restart("could not start its pipeline")
@@ -539,8 +543,15 @@ class Camera:
                         reason, " (%s)" % detail if detail else "",
                         self.relay.retry_max)
         else:
-            log.info("camera %r: still unreachable; retrying in %.1f s",
-                     self.name, delay)
+            # A camera down for a day would fill the log: attempts 2, 4,
+            # 8... are told (each with --verbose).
+            self.failures += 1
+            told = self.failures & (self.failures - 1) == 0
+            log.log(logging.INFO if told else logging.DEBUG,
+                    "camera %r: still unreachable after %d attempts; "
+                    "retrying in %.1f s", self.name, self.failures + 1, delay)
+        if reason != self.last_error:
+            self.failures = 0
         self.last_error = reason
         with self.lock:
             if self.served is not None:
