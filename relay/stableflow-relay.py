@@ -72,8 +72,6 @@ AUDIO_PAYLOADERS = {
     "audio/x-opus": "opusparse ! rtpopuspay",
     "audio/G722": "rtpg722pay",
 }
-# How often the figures of each camera go to the log.
-REPORT_SECONDS = 60
 
 
 class ConfigError(Exception):
@@ -620,20 +618,25 @@ class Camera:
                  self.name)
 
     def report(self):
+        """Frames so far and the latency the relay adds: how long after it
+        came in (its timestamp: rtspsrc's, from when it arrived) a picture
+        leaves the ingest, median of the last seconds; the sound's own wait
+        (parsing only) is told beside it."""
         with self.lock:
             video = sorted(self.delays["video"])
             audio = sorted(self.delays["audio"])
         if self.state != "streaming" or not video:
             return
-        median = video[len(video) // 2] / Gst.MSECOND
-        text = "camera %r: %d frames; a frame leaves the relay %.0f ms " \
-            "after capture (of which %d ms the jitter buffer)" % (
-                self.name, self.frames, median, self.config.latency)
+        text = "camera %r: %d frames; a picture leaves the relay %.0f ms " \
+            "after it came in" % (self.name, self.frames,
+                                  median(video) / Gst.MSECOND)
         if audio:
-            audio_median = audio[len(audio) // 2] / Gst.MSECOND
-            text += ", %.0f ms after its sound: the latency the relay " \
-                "adds to the picture" % (median - audio_median)
+            text += " (its sound: %.0f ms)" % (median(audio) / Gst.MSECOND)
         log.info(text)
+
+
+def median(values):
+    return values[len(values) // 2]
 
 
 def detail_of(debug):
@@ -689,6 +692,7 @@ class Relay:
         self.stall_timeout = args.stall_timeout
         self.connect_timeout = max(10.0, args.stall_timeout)
         self.stopping = False
+        self.report_seconds = args.report_seconds
         self.address = args.address
         self.port = args.port
         self.loop = GLib.MainLoop()
@@ -714,7 +718,7 @@ class Relay:
         for camera in self.cameras:
             camera.start()
         GLib.timeout_add_seconds(1, self._every_second)
-        GLib.timeout_add_seconds(REPORT_SECONDS, self._report)
+        GLib.timeout_add_seconds(self.report_seconds, self._report)
         for sig in (signal.SIGINT, signal.SIGTERM):
             GLib.unix_signal_add(GLib.PRIORITY_HIGH, sig, self._quit)
         self.loop.run()
@@ -795,6 +799,10 @@ def parse_args(argv):
                    metavar="SECONDS",
                    help="a camera that sends no picture this long is "
                    "reconnected (default %(default)s)")
+    p.add_argument("--report-seconds", type=int, default=60,
+                   metavar="SECONDS",
+                   help="how often each camera's figures (frames, latency) "
+                   "go to the log (default %(default)s)")
     p.add_argument("--verbose", action="store_true",
                    help="log more (each retry)")
     return p.parse_args(argv)

@@ -116,9 +116,10 @@ class Camera:
 
 
 class Relay:
-    def __init__(self, relay, cameras, echo=True):
+    def __init__(self, relay, cameras, echo=True, options=()):
         self.proc = subprocess.Popen(
-            [relay, "--port", "0"] + cameras, stdout=subprocess.DEVNULL,
+            [relay, "--port", "0"] + list(options) + cameras,
+            stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE, text=True)
         self.log = LineReader(self.proc.stderr, "  relay| " if echo else None)
         m = self.log.wait_for(r"serving on \S+ port (\d+)", 20)
@@ -189,6 +190,10 @@ class Client:
         src = Gst.ElementFactory.make("rtspsrc")
         src.set_property("location", url)
         src.set_property("latency", 300)
+        # Timestamps from RTP's, lined up by the server's RTCP reports, as
+        # a recorder keeps them: what the relay wrote, not when packets
+        # happened to arrive at a busy client.
+        Gst.util_set_object_arg(src, "buffer-mode", "none")
         Gst.util_set_object_arg(src, "protocols", "tcp")
         src.connect("pad-added", self._on_pad)
         self.pipeline.add(src)
@@ -390,6 +395,21 @@ def check_added_latency(direct, relayed):
         "the relay adds %.0f ms" % (1000 * median)
 
 
+def check_reported_latency(relay):
+    """The relay tells how late its pictures leave it: about the
+    look-ahead (its next report, a median of its last seconds)."""
+    m = relay.log.wait_for(r"camera 'cam': \d+ frames; a picture leaves the "
+                           r"relay (\d+) ms after it came in \(its sound: "
+                           r"(\d+) ms\)", 10, relay.log.count())
+    assert m, "the relay did not report its latency"
+    picture = int(m.group(1)) / 1000
+    log("the relay reports: picture %d ms, sound %s ms", int(m.group(1)),
+        m.group(2))
+    # Generous, as check_added_latency's.
+    assert LOOKAHEAD <= picture <= LOOKAHEAD + 0.5, \
+        "the relay reports %d ms" % int(m.group(1))
+
+
 def check_camera_restart(camera, relay, client):
     """The camera is killed and comes back on its port; the client, still
     in its session, gets frames again within 5 s of the return (the
@@ -478,13 +498,21 @@ def main():
         cameras = ["cam=" + cam.url("cam")] + \
             ["%s=%s" % (p, others.url(p)) for p in others.paths] + \
             ["gone=" + gone_url, "bad=http://127.0.0.1/not-rtsp"]
-        relay = Relay(relay_program, cameras)
+        relay = Relay(relay_program, cameras, options=["--report-seconds",
+                                                       "5"])
         assert relay.log.wait_for(r"camera 'bad': cannot read .*not an RTSP "
                                   r"URL", 5), "no clear line for a bad URL"
         assert relay.log.wait_for(r"camera 'cam': streaming 320x240", 30), \
             "the relay did not get the camera's picture in 30 s"
         assert relay.log.wait_for(r"camera 'gone': cannot stream from", 10), \
             "no clear line for a camera that does not answer"
+        # Let the camera's stream settle (the relay measures its bitrate
+        # for 5 s) before a second client joins it: the RTSP server of
+        # Debian 12 (1.22.0) was seen to abort on an assertion
+        # (gst_rtsp_media_get_rates, fixed upstream in 1.22.12) when a
+        # client joined a shared stream in its first seconds.
+        assert relay.log.wait_for(r"camera 'cam': the camera sends", 20), \
+            "the relay did not measure the camera's bitrate in 20 s"
 
         check_stabilized(cam, relay)
 
@@ -499,6 +527,7 @@ def main():
         check_sound_with_picture(client, start, "through the relay")
         check_added_latency(direct, client)
         direct.stop()
+        check_reported_latency(relay)
 
         resumed = check_camera_restart(cam, relay, client)
         check_sound_with_picture(client, resumed,
