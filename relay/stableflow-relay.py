@@ -203,6 +203,43 @@ def set_encoder_bitrate(enc, kbps):
     enc.set_property("bitrate", kbps if factory == "x264enc" else kbps * 1000)
 
 
+def add_and_link(pipeline, pad, chain):
+    """Adds the elements to the pipeline, links them one after the other
+    (and `pad` to the first), and starts them."""
+    for element in chain:
+        pipeline.add(element)
+    for a, b in zip(chain, chain[1:]):
+        a.link(b)
+    for element in reversed(chain):
+        element.sync_state_with_parent()
+    if pad is not None:
+        pad.link(chain[0].get_static_pad("sink"))
+
+
+# The elements the relay is made of, and where Debian has them.
+NEEDED = {
+    "rtspsrc": "gstreamer1.0-plugins-good",
+    "parsebin": "gstreamer1.0-plugins-base",
+    "decodebin": "gstreamer1.0-plugins-base",
+    "videoconvert": "gstreamer1.0-plugins-base",
+    "appsink": "gstreamer1.0-plugins-base",
+    "appsrc": "gstreamer1.0-plugins-base",
+    "queue": "libgstreamer1.0-0",
+    "h264parse": "gstreamer1.0-plugins-bad",
+    "rtph264pay": "gstreamer1.0-plugins-good",
+}
+
+
+def missing_elements():
+    """The elements (and their packages) that cannot be made here."""
+    missing = ["%s (%s)" % (name, package) for name, package in
+               NEEDED.items() if Gst.ElementFactory.find(name) is None]
+    if not any(Gst.ElementFactory.find(e) for e in ("x264enc",
+                                                     "openh264enc")):
+        missing.append("x264enc (gstreamer1.0-plugins-ugly) or openh264enc")
+    return missing
+
+
 def make(factory, **props):
     element = Gst.ElementFactory.make(factory, None)
     if element is None:
@@ -247,7 +284,6 @@ class Camera:
         self.state = "idle"
         self.backoff = relay.retry_min
         self.retry_source = None
-        self.started_at = 0.0
         self.last_frame_at = 0.0
         self.frames = 0
         self.last_error = None
@@ -275,7 +311,7 @@ class Camera:
         bus.connect("message", self._on_message)
         self.pipeline = pipeline
         self.state = "connecting"
-        self.started_at = self.last_frame_at = time.monotonic()
+        self.last_frame_at = time.monotonic()
         self.bitrate_bytes, self.bitrate_started = 0, None
         # Told once; the retries of a camera that is down are told by
         # restart().
@@ -286,27 +322,33 @@ class Camera:
             self.restart("could not start its pipeline")
         return False
 
+    # The pad handlers run on streaming threads, each on the pipeline its
+    # element is in (self.pipeline may already be the next one).
+
     def _on_source_pad(self, src, pad):
         caps = pad.get_current_caps() or pad.query_caps(None)
         media = caps.get_structure(0).get_string("media")
         if media not in ("video", "audio"):
-            log.info("camera %r: ignoring a %s stream", self.name, media)
+            # ONVIF metadata, a back channel: not served.
+            log.info("camera %r: not serving its %s stream", self.name, media)
+            add_and_link(src.get_parent(), pad, [make("fakesink", sync=False)])
             return
         parse = make("parsebin")
         parse.connect("pad-added", self._on_parsed_pad, media)
-        self.pipeline.add(parse)
-        parse.sync_state_with_parent()
-        pad.link(parse.get_static_pad("sink"))
+        add_and_link(src.get_parent(), pad, [parse])
 
     def _on_parsed_pad(self, parse, pad, media):
         caps = pad.get_current_caps() or pad.query_caps(None)
         kind = caps.get_structure(0).get_name()
+        pipeline = parse.get_parent()
         if media == "video" and kind.startswith("video/"):
-            self._add_video_chain(pad, caps)
+            self._add_video_chain(pipeline, pad, caps)
         elif media == "audio" and kind.startswith("audio/"):
-            self._add_audio_chain(pad, caps)
+            self._add_audio_chain(pipeline, pad, caps)
+        else:
+            add_and_link(pipeline, pad, [make("fakesink", sync=False)])
 
-    def _add_video_chain(self, pad, caps):
+    def _add_video_chain(self, pipeline, pad, caps):
         """decode ! videoconvert ! stableflow ! queue ! encode ! appsink."""
         s = caps.get_structure(0)
         ok_w, width = s.get_int("width")
@@ -325,29 +367,25 @@ class Camera:
         sink = make("appsink", emit_signals=True, sync=False, max_buffers=60,
                     drop=False)
         sink.connect("new-sample", self._on_video_sample)
-        chain = [make("decodebin"), make("videoconvert"), stab,
-                 make("queue", max_size_time=Gst.SECOND, max_size_bytes=0,
-                      max_size_buffers=0),
-                 make("videoconvert"), enc,
-                 make("h264parse"), sink]
-        for element in chain:
-            self.pipeline.add(element)
-        decode = chain[0]
-        decode.connect("pad-added", self._on_decoded_pad, chain[1])
-        for a, b in zip(chain[1:], chain[2:]):
-            a.link(b)
-        for element in chain:
-            element.sync_state_with_parent()
+        decode = make("decodebin")
+        convert = make("videoconvert")
+        # decodebin's pad comes later: the rest is linked now.
+        add_and_link(pipeline, None, [
+            convert, stab,
+            make("queue", max_size_time=Gst.SECOND, max_size_bytes=0,
+                 max_size_buffers=0),
+            make("videoconvert"), enc, make("h264parse"), sink])
+        decode.connect("pad-added", self._on_decoded_pad, convert)
         self.encoder = enc
         if self.config.bitrate is None:
             pad.add_probe(Gst.PadProbeType.BUFFER, self._count_input_bytes)
-        pad.link(decode.get_static_pad("sink"))
+        add_and_link(pipeline, pad, [decode])
 
     def _on_decoded_pad(self, decode, pad, convert):
         if pad.query_caps(None).get_structure(0).get_name() == "video/x-raw":
             pad.link(convert.get_static_pad("sink"))
 
-    def _add_audio_chain(self, pad, caps):
+    def _add_audio_chain(self, pipeline, pad, caps):
         kind = caps.get_structure(0).get_name()
         if kind not in AUDIO_PAYLOADERS:
             # Told once a connection; the picture goes on without it.
@@ -365,9 +403,7 @@ class Camera:
             sink = make("appsink", emit_signals=True, sync=False,
                         max_buffers=200, drop=False)
             sink.connect("new-sample", self._on_audio_sample)
-        self.pipeline.add(sink)
-        sink.sync_state_with_parent()
-        pad.link(sink.get_static_pad("sink"))
+        add_and_link(pipeline, pad, [sink])
 
     def _count_input_bytes(self, pad, info):
         """Follows the camera's bitrate: measured over its first seconds,
@@ -814,6 +850,10 @@ def main(argv=None):
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(asctime)s stableflow-relay %(levelname)s %(message)s")
     Gst.init(None)
+    missing = missing_elements()
+    if missing:
+        log.error("GStreamer elements missing: %s", ", ".join(missing))
+        return 2
     try:
         cameras = read_config(args.config) if args.config else []
         cameras += [camera_from_argument(a) for a in args.cameras]

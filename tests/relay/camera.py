@@ -51,7 +51,8 @@ def launch(seed, width, height):
         "! video/x-raw,width=%d,height=%d,framerate=%d/1 ! mix.sink_0 "
         "videotestsrc is-live=true pattern=blink "
         "! video/x-raw,width=%d,height=%d,framerate=1/1 ! mix.sink_1 "
-        "audiotestsrc is-live=true wave=ticks freq=%d sine-periods-per-tick=40 "
+        "audiotestsrc is-live=true wave=ticks freq=%d "
+        "sine-periods-per-tick=40 "
         "tick-interval=1000000000 ! audio/x-raw,rate=48000,channels=1 "
         "! audioconvert ! %s ! rtpmp4gpay name=pay1 pt=97 )"
         % (x, y, side, side, width, height, FPS, seed,
