@@ -4,10 +4,12 @@ real clients (ffmpeg, and GStreamer's rtspsrc).
 
 Checks that frames arrive and are steadier than the camera's (the test's
 own phase correlation, not stableflow's figures), that sound stays within
-a frame of the picture, that a client keeps getting frames after its camera
-is killed and comes back (without reconnecting), that four cameras go
-through at once, and that a bad URL and a camera that never answers leave
-the others alone.
+a frame of the picture, the latency the relay adds (measured, and as it
+reports it), that a client keeps getting frames after its camera is killed
+and comes back (without reconnecting), that four cameras go through at
+once, that a bad URL, a camera that never answers and a stream a camera
+refuses each get a clear log line and leave the others alone, that a bad
+config stops the relay with a line that says where, and a clean stop.
 
 Usage: test_relay.py RELAY   (the build tree's stableflow-relay)
 Every wait is bounded; the whole run takes about a minute.
@@ -497,7 +499,8 @@ def main():
         gone_url = "rtsp://127.0.0.1:%d/x" % closed_port()
         cameras = ["cam=" + cam.url("cam")] + \
             ["%s=%s" % (p, others.url(p)) for p in others.paths] + \
-            ["gone=" + gone_url, "bad=http://127.0.0.1/not-rtsp"]
+            ["gone=" + gone_url, "bad=http://127.0.0.1/not-rtsp",
+             "refused=" + others.url("no-such-path")]
         relay = Relay(relay_program, cameras, options=["--report-seconds",
                                                        "5"])
         assert relay.log.wait_for(r"camera 'bad': cannot read .*not an RTSP "
@@ -506,6 +509,9 @@ def main():
             "the relay did not get the camera's picture in 30 s"
         assert relay.log.wait_for(r"camera 'gone': cannot stream from", 10), \
             "no clear line for a camera that does not answer"
+        assert relay.log.wait_for(r"camera 'refused': cannot stream from "
+                                  r".*Not Found \(404\)", 10), \
+            "no clear line for a stream the camera refuses"
         # Let the camera's stream settle (the relay measures its bitrate
         # for 5 s) before a second client joins it: the RTSP server of
         # Debian 12 (1.22.0) was seen to abort on an assertion
