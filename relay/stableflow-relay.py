@@ -617,9 +617,10 @@ class Camera:
 
     def served_launch(self):
         """The served stream's pipeline, for what the camera sends; None
-        while the camera has not been seen (the client is refused and can
-        try again)."""
-        if self.video_caps is None:
+        while the camera is not streaming (the client is refused and can
+        try again: a served stream with nothing to send would keep it
+        waiting for the server's 20 s timeout)."""
+        if self.video_caps is None or self.state != "streaming":
             return None
         parts = ["appsrc name=video is-live=true format=time "
                  "do-timestamp=false max-bytes=4000000 ! h264parse "
@@ -712,8 +713,8 @@ class CameraFactory(GstRtspServer.RTSPMediaFactory):
     def do_create_element(self, url):
         launch = self.camera.served_launch()
         if launch is None:
-            log.warning("camera %r: a client asked for it before it was "
-                        "seen; refused (503)", self.camera.name)
+            log.warning("camera %r: a client asked for it while it is not "
+                        "streaming; refused (503)", self.camera.name)
             return None
         return Gst.parse_launch(launch)
 
