@@ -515,7 +515,7 @@ class Camera:
             return "%s (not passed through)" % self.audio_unsupported
         if self.audio_caps is not None:
             return self.audio_caps.get_structure(0).get_name()
-        return "none yet"
+        return "none"
 
     def request_key_frame(self):
         """Asks the encoder for a key frame, so that a new served stream
