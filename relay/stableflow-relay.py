@@ -378,7 +378,8 @@ class Camera:
         decode.connect("pad-added", self._on_decoded_pad, convert)
         self.encoder = enc
         if self.config.bitrate is None:
-            pad.add_probe(Gst.PadProbeType.BUFFER, self._count_input_bytes)
+            pad.add_probe(Gst.PadProbeType.BUFFER, self._count_input_bytes,
+                          enc)
         add_and_link(pipeline, pad, [decode])
 
     def _on_decoded_pad(self, decode, pad, convert):
@@ -405,9 +406,9 @@ class Camera:
             sink.connect("new-sample", self._on_audio_sample)
         add_and_link(pipeline, pad, [sink])
 
-    def _count_input_bytes(self, pad, info):
+    def _count_input_bytes(self, pad, info, encoder):
         """Follows the camera's bitrate: measured over its first seconds,
-        then the encoder is set to it."""
+        then `encoder` (this connection's) is set to it."""
         now = time.monotonic()
         if self.bitrate_started is None:
             self.bitrate_started = now
@@ -416,7 +417,7 @@ class Camera:
         if elapsed < BITRATE_WINDOW:
             return Gst.PadProbeReturn.OK
         kbps = max(100, int(self.bitrate_bytes * 8 / elapsed / 1000))
-        set_encoder_bitrate(self.encoder, kbps)
+        set_encoder_bitrate(encoder, kbps)
         log.info("camera %r: the camera sends %d kbit/s; serving at that",
                  self.name, kbps)
         return Gst.PadProbeReturn.REMOVE
@@ -425,6 +426,9 @@ class Camera:
 
     def _on_video_sample(self, sink):
         sample = sink.emit("pull-sample")
+        if sink.get_parent() is not self.pipeline:
+            # The last of a pipeline being stopped.
+            return Gst.FlowReturn.OK
         now = time.monotonic()
         first = self.frames == 0
         self.frames += 1
@@ -442,8 +446,9 @@ class Camera:
         return Gst.FlowReturn.OK
 
     def _clock_time(self, sink, sample):
-        """The sample's capture time on the system clock (which every
-        pipeline of the relay runs on), or None."""
+        """The sample's time on the system clock (which every pipeline of
+        the relay runs on): rtspsrc's timestamp, from when it came in; or
+        None."""
         buf = sample.get_buffer()
         segment = sample.get_segment()
         running = segment.to_running_time(Gst.Format.TIME, buf.pts)
@@ -452,9 +457,8 @@ class Camera:
         return running + sink.get_base_time()
 
     def _note_delay(self, kind, sink, sample):
-        """How long after its capture a frame (a sound buffer) leaves the
-        ingest: the jitter buffer's wait, and for the picture decoding,
-        stabilizing and encoding."""
+        """How long after it came in a frame (a sound buffer) leaves the
+        ingest: for the picture decoding, stabilizing and encoding."""
         captured = self._clock_time(sink, sample)
         if captured is None:
             return
