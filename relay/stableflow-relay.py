@@ -409,6 +409,8 @@ class Camera:
     def _count_input_bytes(self, pad, info, encoder):
         """Follows the camera's bitrate: measured over its first seconds,
         then `encoder` (this connection's) is set to it."""
+        if encoder.get_parent() is not self.pipeline:
+            return Gst.PadProbeReturn.REMOVE     # a connection that ended
         now = time.monotonic()
         if self.bitrate_started is None:
             self.bitrate_started = now

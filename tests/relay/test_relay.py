@@ -6,8 +6,8 @@ Checks that frames arrive and are steadier than the camera's (the test's
 own phase correlation, not stableflow's figures), that sound stays within
 a frame of the picture, the latency the relay adds (measured, and as it
 reports it), that a client keeps getting frames after its camera is killed
-and comes back (without reconnecting), that four cameras go through at
-once, that a bad URL, a camera that never answers and a stream a camera
+and comes back, or stops sending for a while as in a network cut
+(without reconnecting), that four cameras go through at once, that a bad URL, a camera that never answers and a stream a camera
 refuses each get a clear log line and leave the others alone, that a bad
 config stops the relay with a line that says where, and a clean stop.
 
@@ -449,6 +449,43 @@ def check_camera_restart(camera, relay, client):
     return after[0][0]
 
 
+def check_camera_stall(camera, relay, client):
+    """A network cut: the camera stops sending without closing anything
+    (its process stopped).  The relay notices the silence, says so, and
+    once the camera goes on the client gets frames again, still in its
+    session."""
+    mark = relay.log.count()
+    camera.proc.send_signal(signal.SIGSTOP)
+    log("camera stopped")
+    try:
+        assert relay.log.wait_for(r"camera 'cam': lost: no picture for", 15,
+                                  mark), "the relay did not notice the silence"
+    finally:
+        camera.proc.send_signal(signal.SIGCONT)
+    back = time.monotonic()
+    log("camera goes on")
+    got = wait_frames_after(client, back, 30, 20)
+    assert len(got) >= 30, "the client got %d frames in 20 s after the " \
+        "camera went on" % len(got)
+    waited = got[0][1] - back
+    log("client: frames again %.1f s after the camera went on", waited)
+    assert waited <= 10.0, "frames again only %.1f s after the camera " \
+        "went on" % waited
+    assert not client.errors, client.errors
+
+
+def wait_frames_after(client, since, count, seconds):
+    """The frames that arrived at the client after `since` (monotonic),
+    once there are `count` of them or `seconds` have passed."""
+    deadline = time.monotonic() + seconds
+    while True:
+        with client.lock:
+            after = [f for f in client.frames if f[1] > since]
+        if len(after) >= count or time.monotonic() > deadline:
+            return after
+        time.sleep(0.05)
+
+
 def check_bad_configs(relay_program, folder):
     """A config the relay cannot follow stops it at once, status 2, with
     one line that says where."""
@@ -519,6 +556,7 @@ def check_one_camera(relay_program, cam, others):
         resumed = check_camera_restart(cam, relay, client)
         check_sound_with_picture(client, resumed,
                                  "after the camera's restart")
+        check_camera_stall(cam, relay, client)
         client.stop()
         client = None
         check_clean_stop(relay)
