@@ -469,6 +469,8 @@ def check_camera_stall(camera, relay, client):
         "camera went on" % len(got)
     waited = got[0][1] - back
     log("client: frames again %.1f s after the camera went on", waited)
+    # More than the 5 s of a restart: an attempt made during the cut may
+    # first wait out rtspsrc's 5 s TCP timeout.
     assert waited <= 10.0, "frames again only %.1f s after the camera " \
         "went on" % waited
     assert not client.errors, client.errors
