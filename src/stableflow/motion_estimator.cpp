@@ -27,7 +27,7 @@ constexpr double kCellFloor = 0.002;
 constexpr int kCoverageColumns = 8;
 constexpr int kCoverageRows = 6;
 // A group covering at least this share of another's cells is spread alike.
-constexpr double kComparableCoverage = 0.6;
+constexpr double kComparableCoverage = 0.45;
 // Analysis px: nearer the prediction by this much is clearly nearer.
 constexpr double kClearlyNearer = 1.0;
 // Analysis px: a track within this of where the prediction puts it moved
