@@ -1,6 +1,7 @@
 core_sources = files(
   'stableflow/border.cpp',
   'stableflow/denoise.cpp',
+  'stableflow/fast_warp.cpp',
   'stableflow/frame_clock.cpp',
   'stableflow/gaussian_window.cpp',
   'stableflow/motion_estimator.cpp',

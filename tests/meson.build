@@ -3,6 +3,7 @@ core_tests = [
   'test_gaussian',
   'test_estimator',
   'test_border_warp',
+  'test_fast_warp',
   'test_stabilizer',
   'test_synthetic',
   'test_scene_cut',
