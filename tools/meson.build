@@ -9,3 +9,6 @@ if meson.get_compiler('cpp').has_header('opencv2/videostab.hpp',
   videostab_peer = executable('stableflow-videostab-peer', 'videostab_peer.cpp',
     dependencies : opencv_dep)
 endif
+# The warp alone beside OpenCV's warpAffine (docs/benchmarks.md).
+warp_benchmark = executable('stableflow-warp-benchmark', 'warp_benchmark.cpp',
+  dependencies : stableflow_core_dep)

@@ -1,5 +1,7 @@
 #include "warper.h"
 
+#include "fast_warp.h"
+
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
@@ -40,8 +42,14 @@ void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
   }
   // Crop also replicates: its zoom keeps the edge out of view, and
   // replication hides the last fraction of a pixel that rounding can expose.
-  const int border =
-      mode == BorderMode::kBlack ? cv::BORDER_CONSTANT : cv::BORDER_REPLICATE;
+  const bool replicate = mode != BorderMode::kBlack;
+  // Planes of 8-bit samples (I420, NV12's luma) take the fast warp, which
+  // gives warpAffine's output without its map; other layouts keep OpenCV.
+  if (fast_warp_supported(src, dst, forward)) {
+    fast_warp(src, dst, forward, replicate, cv::saturate_cast<uchar>(fill[0]));
+    return;
+  }
+  const int border = replicate ? cv::BORDER_REPLICATE : cv::BORDER_CONSTANT;
   cv::warpAffine(src, dst, cv::Mat(forward), dst.size(), cv::INTER_LINEAR,
                  border, fill);
 }
