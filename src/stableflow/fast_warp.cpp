@@ -126,23 +126,22 @@ void interior_scalar(const cv::Mat& src, const RowMap& r, int from, int to,
 
 #ifdef STABLEFLOW_FAST_WARP_AVX2
 
-// The source window of 8 consecutive output pixels: their taps lie in 16
-// bytes of one or two adjacent row pairs (true of the corrections a
-// stabilizer applies: zoom above 1/2, rotation below about 8 degrees).
+// The source window of 8 consecutive output pixels: 16 bytes of two or
+// three rows that hold all their taps.
 struct Window {
   int x, y;       // the window's first byte: column, top row
   bool two_rows;  // some taps start one row lower
 };
 
-bool window_of(const cv::Mat& src, const RowMap& r, int x, Window& w) {
-  const Tap first = tap_of(r, x), last = tap_of(r, x + 7);
-  // Coordinates are monotonic along a row, so the ends bound the group.
-  const int left = std::min(first.x, last.x), right = std::max(first.x, last.x);
-  const int top = std::min(first.y, last.y), bottom = std::max(first.y, last.y);
-  w.x = std::min(left, src.cols - 16);  // never read past the row's end
-  w.y = top;
-  w.two_rows = bottom > top;
-  return right + 1 - w.x <= 15 && bottom - top <= 1;
+// Coordinates are monotonic along a row, so the group's ends bound it;
+// windows_fit (once a frame) has made sure that the 16 bytes suffice.
+inline Window window_of(const cv::Mat& src, const RowMap& r, int x) {
+  const int left = (r.row_x + r.x_step[x]) >> kCoordBits;
+  const int y_first = (r.row_y + r.y_step[x]) >> kCoordBits;
+  const int y_last = (r.row_y + r.y_step[x + 7]) >> kCoordBits;
+  // Never read past the row's end: near it the window starts earlier.
+  return {std::min(left, src.cols - 16), std::min(y_first, y_last),
+          y_first != y_last};
 }
 
 STABLEFLOW_AVX2 inline __m256i load_windows(const uchar* group0,
@@ -157,28 +156,13 @@ STABLEFLOW_AVX2 inline __m256i pack_pixels(__m256i lo, __m256i hi) {
   return _mm256_permute4x64_epi64(_mm256_packs_epi32(lo, hi), 0xD8);
 }
 
-// The source coordinates of 8 pixels, in 1/32 pixel.
-STABLEFLOW_AVX2 inline __m256i coords8(int row, const int* steps) {
+// 8 source coordinates in 1/32 pixel, from `origin` (a window's corner,
+// in pixels): small enough for int16.
+STABLEFLOW_AVX2 inline __m256i relative8(int row, const int* steps,
+                                         int origin) {
   const __m256i s = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(steps));
-  return _mm256_srai_epi32(_mm256_add_epi32(_mm256_set1_epi32(row), s),
-                           kCoordBits - kFracBits);
-}
-
-// The integer part of 8 coordinates, relative to `origin`.
-STABLEFLOW_AVX2 inline __m256i relative8(__m256i coords, int origin) {
-  return _mm256_sub_epi32(_mm256_srai_epi32(coords, kFracBits),
-                          _mm256_set1_epi32(origin));
-}
-
-STABLEFLOW_AVX2 inline __m256i fraction8(__m256i coords) {
-  return _mm256_and_si256(coords, _mm256_set1_epi32(kFrac - 1));
-}
-
-// Vertical weights as int16 pairs (32 - fy, fy) in each int32.
-STABLEFLOW_AVX2 inline __m256i weights_y8(__m256i coords) {
-  const __m256i fy = fraction8(coords);
-  return _mm256_or_si256(_mm256_sub_epi32(_mm256_set1_epi32(kFrac), fy),
-                         _mm256_slli_epi32(fy, 16));
+  const __m256i from = _mm256_set1_epi32(row - (origin << kCoordBits));
+  return _mm256_srai_epi32(_mm256_add_epi32(from, s), kCoordBits - kFracBits);
 }
 
 // (top, bottom) int16 pairs against their weights, rounded to 8 bits.
@@ -191,17 +175,18 @@ STABLEFLOW_AVX2 inline __m256i vertical8(__m256i top_bottom, __m256i wy) {
 // 16 output pixels whose two groups of 8 have windows w0, w1.
 STABLEFLOW_AVX2 void blend16(const cv::Mat& src, const RowMap& r, int x,
                              const Window& w0, const Window& w1, uchar* out) {
-  const __m256i sx0 = coords8(r.row_x, r.x_step + x);
-  const __m256i sx1 = coords8(r.row_x, r.x_step + x + 8);
-  const __m256i sy0 = coords8(r.row_y, r.y_step + x);
-  const __m256i sy1 = coords8(r.row_y, r.y_step + x + 8);
-
-  // Each pixel's left tap as a byte offset into its group's window, and
-  // whether its top tap is the window's second row.
-  const __m256i offset = pack_pixels(relative8(sx0, w0.x), relative8(sx1, w1.x));
-  const __m256i lower = _mm256_cmpgt_epi16(
-      pack_pixels(relative8(sy0, w0.y), relative8(sy1, w1.y)),
-      _mm256_setzero_si256());
+  // Positions within the windows, in 1/32 pixel: the whole part is a byte
+  // offset (x) or the row below (y), the rest the weight.
+  const __m256i rx = pack_pixels(relative8(r.row_x, r.x_step + x, w0.x),
+                                 relative8(r.row_x, r.x_step + x + 8, w1.x));
+  const __m256i ry = pack_pixels(relative8(r.row_y, r.y_step + x, w0.y),
+                                 relative8(r.row_y, r.y_step + x + 8, w1.y));
+  const __m256i frac = _mm256_set1_epi16(kFrac - 1);
+  const __m256i full = _mm256_set1_epi16(kFrac);
+  const __m256i offset = _mm256_srli_epi16(rx, kFracBits);
+  const __m256i fx = _mm256_and_si256(rx, frac);
+  const __m256i lower = _mm256_cmpgt_epi16(ry, frac);
+  const __m256i fy = _mm256_and_si256(ry, frac);
   // Shuffle control: byte pairs (offset, offset + 1), the left and right taps.
   const __m256i pairs = _mm256_add_epi16(
       _mm256_add_epi16(offset, _mm256_slli_epi16(offset, 8)),
@@ -222,37 +207,31 @@ STABLEFLOW_AVX2 void blend16(const cv::Mat& src, const RowMap& r, int x,
   const __m256i bottom = _mm256_blendv_epi8(row1, row2, lower);
 
   // Horizontal: byte weights (32 - fx, fx) against the tap pairs.
-  const __m256i fx = pack_pixels(fraction8(sx0), fraction8(sx1));
-  const __m256i wx = _mm256_or_si256(
-      _mm256_sub_epi16(_mm256_set1_epi16(kFrac), fx), _mm256_slli_epi16(fx, 8));
+  const __m256i wx =
+      _mm256_or_si256(_mm256_sub_epi16(full, fx), _mm256_slli_epi16(fx, 8));
   const __m256i h_top = _mm256_maddubs_epi16(top, wx);
   const __m256i h_bottom = _mm256_maddubs_epi16(bottom, wx);
 
-  // Vertical: unpack interleaves within 128-bit lanes (pixels 0-3 with
-  // 8-11, then 4-7 with 12-15), so the weights are paired the same way.
-  const __m256i wy0 = weights_y8(sy0), wy1 = weights_y8(sy1);
+  // Vertical: (top, bottom) against (32 - fy, fy), both interleaved alike
+  // (unpack works within 128-bit lanes: pixels 0-3 with 8-11, then 4-7
+  // with 12-15).
+  const __m256i gy = _mm256_sub_epi16(full, fy);
   const __m256i v_lo = vertical8(_mm256_unpacklo_epi16(h_top, h_bottom),
-                                 _mm256_permute2x128_si256(wy0, wy1, 0x20));
+                                 _mm256_unpacklo_epi16(gy, fy));
   const __m256i v_hi = vertical8(_mm256_unpackhi_epi16(h_top, h_bottom),
-                                 _mm256_permute2x128_si256(wy0, wy1, 0x31));
+                                 _mm256_unpackhi_epi16(gy, fy));
   const __m256i bytes = _mm256_packus_epi16(_mm256_packs_epi32(v_lo, v_hi),
                                             _mm256_setzero_si256());
   _mm_storeu_si128(reinterpret_cast<__m128i*>(out + x),
                    _mm256_castsi256_si128(_mm256_permute4x64_epi64(bytes, 0x08)));
 }
 
+// The interior with windows_fit: 16 pixels at a time, the rest one by one.
 STABLEFLOW_AVX2 void interior_avx2(const cv::Mat& src, const RowMap& r,
                                    int from, int to, uchar* out) {
   int x = from;
-  if (src.cols >= 16) {
-    for (; x + 15 <= to; x += 16) {
-      Window w0, w1;
-      if (window_of(src, r, x, w0) && window_of(src, r, x + 8, w1))
-        blend16(src, r, x, w0, w1, out);
-      else  // a steep or shrinking map: pixel by pixel
-        interior_scalar(src, r, x, x + 15, out);
-    }
-  }
+  for (; x + 15 <= to; x += 16)
+    blend16(src, r, x, window_of(src, r, x), window_of(src, r, x + 8), out);
   interior_scalar(src, r, x, to, out);
 }
 
@@ -267,6 +246,17 @@ bool avx2_available() { return false; }
 
 #endif
 
+// Whether every 8 consecutive interior pixels of the output have their
+// taps in 16 bytes of two or three rows, as blend16 needs: the source
+// advances at most 1.5 pixels a pixel (a zoom above 2/3) and less than one
+// row over 8 pixels (a rotation below about 7 degrees), with the slack of
+// the rounding to 1/32 pixel.  No mirror: the window starts at the
+// group's first pixel.
+bool windows_fit(const cv::Matx23d& inverse, const cv::Mat& src) {
+  return src.cols >= 16 && inverse(0, 0) > 0 && inverse(0, 0) <= 1.5 &&
+         7 * std::fabs(inverse(1, 0)) + 0.05 < 1;
+}
+
 void warp_row(const cv::Mat& src, const RowMap& r, int width, bool replicate,
               uchar fill, bool vectorize, uchar* out) {
   // Coordinates are monotonic along the row, so the interior is one span:
@@ -279,7 +269,7 @@ void warp_row(const cv::Mat& src, const RowMap& r, int width, bool replicate,
     out[last] = border_pixel(src, t, replicate, fill);
   if (first > last) return;
 #ifdef STABLEFLOW_FAST_WARP_AVX2
-  if (vectorize && avx2_available()) {
+  if (vectorize) {
     interior_avx2(src, r, first, last, out);
     return;
   }
@@ -317,11 +307,13 @@ void fast_warp(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
   CV_Assert(fast_warp_supported(src, dst, forward));
   const cv::Matx23d m = inverse_as_warp_affine(forward);
   const StepTables& steps = step_tables(m, dst.cols);
+  const bool vector_rows =
+      vectorize && avx2_available() && windows_fit(m, src);
   for (int y = 0; y < dst.rows; ++y) {
     const RowMap r{to_fixed((m(0, 1) * y + m(0, 2)) * kCoordScale) + kCoordRound,
                    to_fixed((m(1, 1) * y + m(1, 2)) * kCoordScale) + kCoordRound,
                    steps.x_step.data(), steps.y_step.data()};
-    warp_row(src, r, dst.cols, replicate, fill, vectorize, dst.ptr(y));
+    warp_row(src, r, dst.cols, replicate, fill, vector_rows, dst.ptr(y));
   }
 }
 
