@@ -281,6 +281,10 @@ void warp_row(const cv::Mat& src, const RowMap& r, int width, bool replicate,
 
 bool fast_warp_vectorized() { return avx2_available(); }
 
+bool fast_warp_is_faster(const cv::Mat& src, const cv::Matx23d& forward) {
+  return avx2_available() && windows_fit(inverse_as_warp_affine(forward), src);
+}
+
 bool fast_warp_supported(const cv::Mat& src, const cv::Mat& dst,
                          const cv::Matx23d& forward) {
   if (src.type() != CV_8UC1 || dst.type() != CV_8UC1 || src.empty() ||

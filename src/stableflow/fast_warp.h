@@ -34,4 +34,10 @@ void fast_warp(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
 // the same arithmetic runs one pixel at a time.
 bool fast_warp_vectorized();
 
+// Whether fast_warp beats warpAffine here: only its vectorized interior
+// does, on this machine and for maps whose rows the 16-byte windows cover
+// (zoom above 2/3, rotation below about 7 degrees, no mirror).  One pixel
+// at a time it is slower than OpenCV's own vector code.
+bool fast_warp_is_faster(const cv::Mat& src, const cv::Matx23d& forward);
+
 }  // namespace stableflow

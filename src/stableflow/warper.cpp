@@ -43,9 +43,11 @@ void warp_plane(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
   // Crop also replicates: its zoom keeps the edge out of view, and
   // replication hides the last fraction of a pixel that rounding can expose.
   const bool replicate = mode != BorderMode::kBlack;
-  // Planes of 8-bit samples (I420, NV12's luma) take the fast warp, which
-  // gives warpAffine's output without its map; other layouts keep OpenCV.
-  if (fast_warp_supported(src, dst, forward)) {
+  // Planes of 8-bit samples (I420, NV12's luma) under a stabilizer's
+  // correction take the fast warp, which gives warpAffine's output without
+  // its map; other layouts and maps keep OpenCV.
+  if (fast_warp_supported(src, dst, forward) &&
+      fast_warp_is_faster(src, forward)) {
     fast_warp(src, dst, forward, replicate, cv::saturate_cast<uchar>(fill[0]));
     return;
   }

@@ -101,6 +101,21 @@ TEST(matches_warp_affine_on_stabilizer_corrections) {
       }
 }
 
+TEST(matches_warp_affine_at_the_limits_of_the_windows) {
+  // Just inside what the vectorized rows take (fast_warp_is_faster): the
+  // taps of 8 pixels span 15 bytes and two row pairs.
+  const cv::Size size(320, 180);
+  const cv::Mat src = noise(size, 6);
+  const cv::Matx23d steep = correction(7.0, 1.0, 4.0, -3.0, size, size);
+  const cv::Matx23d shrinking = correction(0.5, 0.67, 2.0, 1.0, size, size);
+  CHECK(fast_warp_is_faster(src, steep) == fast_warp_vectorized());
+  CHECK(fast_warp_is_faster(src, shrinking) == fast_warp_vectorized());
+  check_close(src, steep, "7 deg");
+  check_close(src, shrinking, "zoom 0.67");
+  CHECK(!fast_warp_is_faster(src, correction(9.0, 1.0, 0, 0, size, size)));
+  CHECK(!fast_warp_is_faster(src, correction(0, 0.6, 0, 0, size, size)));
+}
+
 TEST(matches_warp_affine_on_footage_like_planes) {
   const cv::Size size(1280, 720);
   check_close(scene(size), correction(2.0, 1.1, 12.0, -7.0, size, size),
