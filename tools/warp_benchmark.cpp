@@ -3,6 +3,13 @@
 //
 //   stableflow-warp-benchmark [--sizes 640x360,1280x720,1920x1080]
 //                             [--frames 60] [--rounds 5]
+//   stableflow-warp-benchmark --raw FILE --format i420|rgb --width W
+//                             --height H --warp plane|opencv [--threads N]
+//
+// The second form warps every frame of a raw file by one fixed correction
+// (that of tools/benchmark-speed's warpAffine row) and writes nothing: a
+// process for benchmark-speed to time, with warp_plane (the element's
+// warp) or cv::warpAffine on N OpenCV threads (default 1).
 //
 // Each round times every row over the same frames, rows interleaved, so a
 // busy moment of the (shared, noisy) machine falls on all of them; the
@@ -16,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -128,21 +136,85 @@ std::vector<cv::Size> parse_sizes(const std::string& text) {
   return sizes;
 }
 
+struct RawOptions {
+  std::string path, format = "i420", warp = "plane";
+  int width = 0, height = 0, threads = 1;
+};
+
+// benchmark-speed's warpAffine row: 0.5 degrees about the centre, zoom
+// 1.05, a shift of (3.2, -1.7) pixels; halved in the chroma planes.
+cv::Matx23d fixed_correction(cv::Size size, bool chroma) {
+  cv::Mat m = cv::getRotationMatrix2D(
+      cv::Point2f((size.width - 1) / 2.0f, (size.height - 1) / 2.0f), 0.5, 1.05);
+  m.at<double>(0, 2) += chroma ? 1.6 : 3.2;
+  m.at<double>(1, 2) += chroma ? -0.85 : -1.7;
+  return cv::Matx23d(m);
+}
+
+// The planes of one frame of the raw file, as views into `frame`.
+std::vector<cv::Mat> planes_of(std::vector<uchar>& frame, const RawOptions& o) {
+  const int w = o.width, h = o.height;
+  if (o.format == "rgb") return {cv::Mat(h, w, CV_8UC3, frame.data())};
+  uchar* y = frame.data();
+  uchar* u = y + w * h;
+  uchar* v = u + (w / 2) * (h / 2);
+  return {cv::Mat(h, w, CV_8UC1, y), cv::Mat(h / 2, w / 2, CV_8UC1, u),
+          cv::Mat(h / 2, w / 2, CV_8UC1, v)};
+}
+
+int run_raw(const RawOptions& o) {
+  cv::setNumThreads(o.threads);
+  const size_t frame_bytes = o.format == "rgb"
+                                 ? size_t(o.width) * o.height * 3
+                                 : size_t(o.width) * o.height +
+                                       2 * size_t(o.width / 2) * (o.height / 2);
+  std::vector<uchar> in(frame_bytes), out(frame_bytes);
+  std::vector<cv::Mat> src = planes_of(in, o), dst = planes_of(out, o);
+  std::vector<cv::Matx23d> maps;
+  for (size_t p = 0; p < src.size(); ++p)
+    maps.push_back(fixed_correction(src[p].size(), p > 0));
+  std::ifstream file(o.path, std::ios::binary);
+  if (!file) {
+    std::fprintf(stderr, "cannot read %s\n", o.path.c_str());
+    return 1;
+  }
+  while (file.read(reinterpret_cast<char*>(in.data()), frame_bytes))
+    for (size_t p = 0; p < src.size(); ++p) {
+      if (o.warp == "opencv")
+        warp_affine(src[p], dst[p], maps[p]);
+      else
+        warp_plane(src[p], dst[p], maps[p], BorderMode::kReplicate, cv::Scalar());
+    }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string sizes = "640x360,1280x720,1920x1080";
   int frames = 60, rounds = 5;
+  RawOptions raw;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--sizes")) sizes = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--rounds")) rounds = std::atoi(argv[i + 1]);
+    const std::string option = argv[i], value = argv[i + 1];
+    if (option == "--sizes") sizes = value;
+    else if (option == "--frames") frames = std::atoi(value.c_str());
+    else if (option == "--rounds") rounds = std::atoi(value.c_str());
+    else if (option == "--raw") raw.path = value;
+    else if (option == "--format") raw.format = value;
+    else if (option == "--width") raw.width = std::atoi(value.c_str());
+    else if (option == "--height") raw.height = std::atoi(value.c_str());
+    else if (option == "--warp") raw.warp = value;
+    else if (option == "--threads") raw.threads = std::atoi(value.c_str());
     else {
-      std::fprintf(stderr, "usage: %s [--sizes WxH,...] [--frames N] [--rounds N]\n",
-                   argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--sizes WxH,...] [--frames N] [--rounds N]\n"
+                   "       %s --raw FILE --format i420|rgb --width W --height H "
+                   "--warp plane|opencv [--threads N]\n",
+                   argv[0], argv[0]);
       return 2;
     }
   }
+  if (!raw.path.empty()) return run_raw(raw);
   const int cores = cv::getNumberOfCPUs();
   std::printf("fast warp interior: %s; OpenCV threads for the multi-threaded row: %d\n\n",
               fast_warp_vectorized() ? "AVX2" : "scalar", cores);
