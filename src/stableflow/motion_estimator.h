@@ -44,7 +44,8 @@ class LkMotionEstimator final : public MotionEstimator {
   void reset() override;
 
  private:
-  void replenish_corners(const cv::Mat& gray);
+  // Tops the corners up to `wanted` when they have thinned out.
+  void replenish_corners(const cv::Mat& gray, int wanted);
 
   LkEstimatorSettings settings_;
   cv::Size previous_size_;
