@@ -15,30 +15,8 @@ constexpr int kPyramidLevels = 3;
 // of the frame's width) and costs 40% less than 15x15, with the same
 // residual jitter on the synthetic clips (docs/benchmarks.md).
 const cv::Size kLkWindow(11, 11);
-// Corners are topped up when fewer than this share of the budget remain.
+// Corners are topped up when fewer than this share of max_features remain.
 constexpr double kReplenishShare = 0.6;
-// On a steady frame (the last fit kept most of the tracks) the budget is
-// this share of max_features: tracking is most of the estimate's cost, and
-// a fit that agrees on most tracks needs fewer of them.  Any doubt (a fit
-// that lost many tracks, or none) restores the full budget for the next
-// frame.
-constexpr double kSteadyBudgetShare = 0.6;
-constexpr double kSteadyInlierShare = 0.8;
-
-// Whether the fit kept most of its tracks, with enough to spare.
-bool steady(const MotionEstimate& fit, int min_inliers) {
-  return fit.valid && fit.inliers >= kSteadyInlierShare * fit.features &&
-         fit.inliers >= 3 * min_inliers;
-}
-
-// At most `budget` of `corners`, spread over the list (it is in the order
-// the corners were found, and the frame is covered in that order).
-void thin_to(std::vector<cv::Point2f>& corners, int budget) {
-  const size_t n = corners.size();
-  if (budget <= 0 || n <= static_cast<size_t>(budget)) return;
-  for (int i = 0; i < budget; ++i) corners[i] = corners[i * n / budget];
-  corners.resize(budget);
-}
 
 cv::Point2f frame_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
@@ -55,7 +33,8 @@ void LkMotionEstimator::reset() {
   previous_corners_.clear();
 }
 
-void LkMotionEstimator::replenish_corners(const cv::Mat& gray, int wanted) {
+void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
+  const int wanted = settings_.max_features;
   if (previous_corners_.size() >= kReplenishShare * wanted) return;
   if (gray.cols < 8 || gray.rows < 8) return;
   // Spread the corners: a minimum distance relative to the image keeps them
@@ -116,13 +95,7 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
   previous_corners_.swap(inliers_here);
   std::swap(previous_pyramid_, current_pyramid_);
   previous_size_ = gray.size();
-  int budget = settings_.max_features;
-  if (steady(result, settings_.min_inliers)) {
-    budget = std::max(settings_.min_inliers * 3,
-                      static_cast<int>(kSteadyBudgetShare * budget));
-    thin_to(previous_corners_, budget);
-  }
-  replenish_corners(gray, budget);
+  replenish_corners(gray);
   return result;
 }
 

@@ -44,8 +44,7 @@ class LkMotionEstimator final : public MotionEstimator {
   void reset() override;
 
  private:
-  // Tops the corners up to `wanted` when they have thinned out.
-  void replenish_corners(const cv::Mat& gray, int wanted);
+  void replenish_corners(const cv::Mat& gray);
 
   LkEstimatorSettings settings_;
   cv::Size previous_size_;

@@ -184,39 +184,6 @@ TEST(a_crisp_object_does_not_win_over_a_noisy_background) {
   CHECK_NEAR(e.motion.dy, 0.0, 0.5);
 }
 
-TEST(steady_frames_track_fewer_corners_and_doubt_restores_them) {
-  const cv::Mat scene = make_texture(cv::Size(900, 700), 7);
-  LkMotionEstimator estimator;  // max_features 200
-  const LkEstimatorSettings defaults;
-  const int steady_budget = static_cast<int>(0.6 * defaults.max_features);
-  cv::Mat frame;
-  Similarity at;
-  for (int i = 0; i < 6; ++i) {
-    at.dx = 2.5 * i;
-    at.dy = -1.5 * i;
-    render_view(scene, at, cv::Size(640, 360), frame);
-    const MotionEstimate e = estimator.estimate(frame);
-    if (i == 0) continue;
-    CHECK(e.valid);
-    CHECK_NEAR(e.motion.dx, 2.5, 0.2);
-    CHECK_NEAR(e.motion.dy, -1.5, 0.2);
-    // The first pair tracks the full budget; after a steady fit, fewer.
-    if (i == 1) CHECK(e.features > steady_budget);
-    if (i >= 2) CHECK(e.features <= steady_budget);
-  }
-  // A frame that matches nothing: no steady fit, the full budget again.
-  cv::Mat noise(frame.size(), CV_8U);
-  cv::RNG(3).fill(noise, cv::RNG::UNIFORM, 0, 256);
-  CHECK(!estimator.estimate(noise).valid);
-  render_view(scene, at, cv::Size(640, 360), frame);
-  estimator.estimate(frame);
-  at.dx += 2.5;
-  render_view(scene, at, cv::Size(640, 360), frame);
-  const MotionEstimate after = estimator.estimate(frame);
-  CHECK(after.valid);
-  CHECK(after.features > steady_budget);
-}
-
 TEST(featureless_and_noise_frames_give_unknown_motion) {
   LkMotionEstimator estimator;
   const cv::Mat flat(360, 640, CV_8U, cv::Scalar(90));
