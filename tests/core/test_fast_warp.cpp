@@ -1,8 +1,10 @@
 // The fast warp against OpenCV's warpAffine (INTER_LINEAR): within one grey
 // level on every pixel, on pictures where a wrong interpolation shows.
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <new>
 
 #include <opencv2/imgproc.hpp>
 
@@ -11,6 +13,18 @@
 #include "stableflow/warper.h"
 
 using namespace stableflow;
+
+// Every operator new of this test program, counted: fast_warp's buffers
+// are std::vectors, so an allocation per frame would show here.
+static std::atomic<long> allocations{0};
+
+void* operator new(std::size_t size) {
+  ++allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -149,6 +163,18 @@ TEST(matches_warp_affine_on_integer_and_pure_shifts) {
   check_close(src, cv::Matx23d(1, 0, 0.25, 0, 1, 0.75), "sub-pixel shift");
   check_close(src, correction(0.0, 1.0, 500.0, 0.0, size, size),
               "shifted out of view");
+}
+
+TEST(allocates_nothing_from_frame_to_frame) {
+  const cv::Size size(640, 360);
+  const cv::Mat src = noise(size, 7);
+  cv::Mat dst(size, CV_8UC1);
+  const cv::Matx23d first = correction(1.0, 1.05, 3.0, 2.0, size, size);
+  fast_warp(src, dst, first, true, 0);  // the tables are made here
+  const long before = allocations.load();
+  for (int k = 0; k < 5; ++k)
+    fast_warp(src, dst, correction(0.3 * k, 1.1, -k, k, size, size), k % 2, 16);
+  CHECK(allocations.load() == before);
 }
 
 TEST(declines_what_it_does_not_handle) {
