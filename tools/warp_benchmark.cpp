@@ -74,7 +74,7 @@ using PlaneWarp = std::function<void(const cv::Mat&, cv::Mat&, const cv::Matx23d
 
 struct Row {
   std::string name;
-  int threads;  // OpenCV's threads while it runs; ours are single-threaded
+  int threads;  // OpenCV's threads while it runs (fast_warp_parallel's too)
   PlaneWarp warp;
   std::vector<double> rounds;  // ms per frame
   double largest_difference = 0;
@@ -229,6 +229,10 @@ int main(int argc, char** argv) {
         {"fast_warp", 1,
          [](const cv::Mat& s, cv::Mat& d, const cv::Matx23d& m) {
            fast_warp(s, d, m, true, 0);
+         }, {}},
+        {"fast_warp, " + std::to_string(cores) + " threads", cores,
+         [](const cv::Mat& s, cv::Mat& d, const cv::Matx23d& m) {
+           fast_warp_parallel(s, d, m, true, 0);
          }, {}},
         {"fast_warp, scalar interior", 1,
          [](const cv::Mat& s, cv::Mat& d, const cv::Matx23d& m) {

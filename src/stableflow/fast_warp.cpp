@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include <opencv2/core/utility.hpp>
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define STABLEFLOW_FAST_WARP_AVX2 1
 #include <immintrin.h>
@@ -306,6 +308,22 @@ bool fast_warp_supported(const cv::Mat& src, const cv::Mat& dst,
   return true;
 }
 
+namespace {
+
+// Output rows [from, to) of the warp by `inverse`.
+void warp_rows(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& m,
+               const StepTables& steps, bool replicate, uchar fill,
+               bool vector_rows, int from, int to) {
+  for (int y = from; y < to; ++y) {
+    const RowMap r{to_fixed((m(0, 1) * y + m(0, 2)) * kCoordScale) + kCoordRound,
+                   to_fixed((m(1, 1) * y + m(1, 2)) * kCoordScale) + kCoordRound,
+                   steps.x_step.data(), steps.y_step.data()};
+    warp_row(src, r, dst.cols, replicate, fill, vector_rows, dst.ptr(y));
+  }
+}
+
+}  // namespace
+
 void fast_warp(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
                bool replicate, uchar fill, bool vectorize) {
   CV_Assert(fast_warp_supported(src, dst, forward));
@@ -313,12 +331,21 @@ void fast_warp(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
   const StepTables& steps = step_tables(m, dst.cols);
   const bool vector_rows =
       vectorize && avx2_available() && windows_fit(m, src);
-  for (int y = 0; y < dst.rows; ++y) {
-    const RowMap r{to_fixed((m(0, 1) * y + m(0, 2)) * kCoordScale) + kCoordRound,
-                   to_fixed((m(1, 1) * y + m(1, 2)) * kCoordScale) + kCoordRound,
-                   steps.x_step.data(), steps.y_step.data()};
-    warp_row(src, r, dst.cols, replicate, fill, vector_rows, dst.ptr(y));
-  }
+  warp_rows(src, dst, m, steps, replicate, fill, vector_rows, 0, dst.rows);
+}
+
+void fast_warp_parallel(const cv::Mat& src, cv::Mat& dst,
+                        const cv::Matx23d& forward, bool replicate,
+                        uchar fill) {
+  CV_Assert(fast_warp_supported(src, dst, forward));
+  const cv::Matx23d m = inverse_as_warp_affine(forward);
+  // The tables of the calling thread, read by all.
+  const StepTables& steps = step_tables(m, dst.cols);
+  const bool vector_rows = avx2_available() && windows_fit(m, src);
+  cv::parallel_for_(cv::Range(0, dst.rows), [&](const cv::Range& rows) {
+    warp_rows(src, dst, m, steps, replicate, fill, vector_rows, rows.start,
+              rows.end);
+  });
 }
 
 }  // namespace stableflow

@@ -30,6 +30,13 @@ bool fast_warp_supported(const cv::Mat& src, const cv::Mat& dst,
 void fast_warp(const cv::Mat& src, cv::Mat& dst, const cv::Matx23d& forward,
                bool replicate, uchar fill, bool vectorize = true);
 
+// fast_warp with its rows shared among OpenCV's threads (cv::parallel_for_),
+// for comparing with a multi-threaded warpAffine.  The element keeps to
+// one thread: several streams a box use the cores better one each.
+void fast_warp_parallel(const cv::Mat& src, cv::Mat& dst,
+                        const cv::Matx23d& forward, bool replicate,
+                        uchar fill);
+
 // Whether the vectorized interior (AVX2) runs on this machine; without it
 // the same arithmetic runs one pixel at a time.
 bool fast_warp_vectorized();

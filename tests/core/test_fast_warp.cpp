@@ -165,6 +165,16 @@ TEST(matches_warp_affine_on_integer_and_pure_shifts) {
               "shifted out of view");
 }
 
+TEST(rows_shared_among_threads_give_the_same_output) {
+  const cv::Size size(640, 360);
+  const cv::Mat src = noise(size, 8);
+  const cv::Matx23d m = correction(1.7, 1.08, -9.0, 5.0, size, size);
+  cv::Mat one(size, CV_8UC1), shared(size, CV_8UC1);
+  fast_warp(src, one, m, false, 16);
+  fast_warp_parallel(src, shared, m, false, 16);
+  CHECK(cv::countNonZero(one != shared) == 0);
+}
+
 TEST(allocates_nothing_from_frame_to_frame) {
   const cv::Size size(640, 360);
   const cv::Mat src = noise(size, 7);
