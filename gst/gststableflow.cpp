@@ -63,6 +63,7 @@
 #include <memory>
 #include <optional>
 
+#include "affine_meta.h"
 #include "format_planes.h"
 #include "frame_report.h"
 #include "stableflow/stabilizer.h"
@@ -94,6 +95,7 @@ enum
   PROP_LOOKAHEAD,
   PROP_CROP,
   PROP_CUTOFF,
+  PROP_WARP,
 };
 
 static GstStableflowDamping
@@ -143,6 +145,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_LOOKAHEAD -1.0
 #define DEFAULT_CROP kDefaults.crop
 #define DEFAULT_CUTOFF kDefaults.cutoff_hz
+#define DEFAULT_WARP GST_STABLEFLOW_WARP_PIXELS
 
 #define MIN_K 0.01
 /* 10 s at 60 fps: the longest look-ahead */
@@ -201,6 +204,9 @@ struct GstStableflowState
   stableflow::Smoother smoother = stableflow::Smoother::kPhysics;
   bool live = false;
   bool seen_first_buffer = false;
+  /* What downstream's answer to the ALLOCATION query said: it applies a
+   * GstVideoAffineTransformationMeta itself (warp=auto). */
+  std::atomic < bool >downstream_takes_affine_meta { false };
   FILE *stats = NULL;           /* the stats-file, open while running */
   bool stats_header_written = false;
 
@@ -253,6 +259,7 @@ struct _GstStableflow
   gdouble lookahead;
   gdouble crop;
   gdouble cutoff;
+  GstStableflowWarp warp;
 
   GstStableflowState *state;
 };
@@ -395,6 +402,25 @@ gst_stableflow_smoother_get_type (void)
     {0, NULL, NULL},
   };
   return register_enum_once (&type, "GstStableflowSmoother", values);
+}
+
+#define GST_TYPE_STABLEFLOW_WARP (gst_stableflow_warp_get_type ())
+static GType
+gst_stableflow_warp_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_STABLEFLOW_WARP_PIXELS, "Warp the pixels on the CPU", "pixels"},
+    {GST_STABLEFLOW_WARP_AFFINE_META,
+          "Leave the pixels alone and attach the correction as a "
+          "GstVideoAffineTransformationMeta, for a GL sink or glvideomixer "
+          "to warp on the GPU", "affine-meta"},
+    {GST_STABLEFLOW_WARP_AUTO,
+          "affine-meta when downstream says in the ALLOCATION query that it "
+          "applies the meta, pixels otherwise", "auto"},
+    {0, NULL, NULL},
+  };
+  return register_enum_once (&type, "GstStableflowWarp", values);
 }
 
 /* ---- settings ---- */
@@ -758,6 +784,48 @@ gst_stableflow_report (GstStableflow * self,
     gst_structure_free (s);
 }
 
+/* Whether the corrections go downstream as a meta, for the GPU to warp,
+ * rather than warped into the pixels. */
+static bool
+gst_stableflow_warps_on_gpu (GstStableflow * self)
+{
+  GST_OBJECT_LOCK (self);
+  const GstStableflowWarp warp = self->warp;
+  GST_OBJECT_UNLOCK (self);
+  if (warp == GST_STABLEFLOW_WARP_AUTO)
+    return self->state->downstream_takes_affine_meta.load ();
+  return warp == GST_STABLEFLOW_WARP_AFFINE_META;
+}
+
+/* The input frame goes on with its pixels untouched, carrying `result` as
+ * a GstVideoAffineTransformationMeta: the matrix the CPU warp applies to
+ * the luma plane, in the meta's coordinates (affine_meta.h).  Takes the
+ * reference to `input`. */
+static GstFlowReturn
+gst_stableflow_attach_correction (GstStableflow * self,
+    const stableflow::FrameResult & result, GstBuffer * input,
+    GstBuffer ** outbuf)
+{
+  const auto start = std::chrono::steady_clock::now ();
+  const GstVideoInfo *info = &GST_VIDEO_FILTER (self)->in_info;
+  const cv::Size frame_size (GST_VIDEO_INFO_WIDTH (info),
+      GST_VIDEO_INFO_HEIGHT (info));
+  gfloat matrix[16];
+  stableflow_gst::affine_meta_matrix (stableflow::plane_warp_matrix
+      (result.correction, result.zoom, frame_size, frame_size), frame_size,
+      matrix);
+  /* A meta needs a writable buffer; where upstream still holds the input,
+   * the copy shares its memory, so no pixel is copied. */
+  *outbuf = gst_buffer_make_writable (input);
+  stableflow_gst::attach_affine_meta (*outbuf, matrix);
+  /* What border=fill kept would be stale if the CPU warp came back. */
+  self->state->fill.reset ();
+  const double seconds = std::chrono::duration < double >
+      (std::chrono::steady_clock::now () - start).count ();
+  gst_stableflow_report (self, result, seconds, *outbuf);
+  return GST_FLOW_OK;
+}
+
 /* Renders the oldest held frame with `result` into a new output buffer. */
 static GstFlowReturn
 gst_stableflow_render (GstStableflow * self,
@@ -777,6 +845,8 @@ gst_stableflow_render (GstStableflow * self,
     *outbuf = input;
     return GST_FLOW_OK;
   }
+  if (gst_stableflow_warps_on_gpu (self))
+    return gst_stableflow_attach_correction (self, result, input, outbuf);
 
   /* The base class allocates from the negotiated pool and copies PTS, DTS,
    * duration, offsets, flags and metas from the input; GstVideoFilter's
@@ -1011,6 +1081,22 @@ gst_stableflow_propose_allocation (GstBaseTransform * trans,
   return TRUE;
 }
 
+/* warp=auto: a GL sink (glimagesink, through glupload and glcolorconvert,
+ * which pass the question on) or glvideomixer lists the meta in its answer
+ * to the ALLOCATION query when it applies it. */
+static gboolean
+gst_stableflow_decide_allocation (GstBaseTransform * trans, GstQuery * query)
+{
+  GstStableflow *self = GST_STABLEFLOW (trans);
+  const bool takes_meta = gst_query_find_allocation_meta (query,
+      GST_VIDEO_AFFINE_TRANSFORMATION_META_API_TYPE, NULL);
+  self->state->downstream_takes_affine_meta.store (takes_meta);
+  GST_INFO_OBJECT (self, "downstream %s the affine transformation meta",
+      takes_meta ? "applies" : "does not apply");
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->decide_allocation (trans,
+      query);
+}
+
 static gboolean
 gst_stableflow_start (GstBaseTransform * trans)
 {
@@ -1046,6 +1132,7 @@ gst_stableflow_stop (GstBaseTransform * trans)
   self->state->stabilizer.reset ();
   self->state->fill.reset ();
   self->state->delay_frames.store (-1);
+  self->state->downstream_takes_affine_meta.store (false);
   self->state->reported_latency = GST_CLOCK_TIME_NONE;
   self->state->answered_latency.store (GST_CLOCK_TIME_NONE);
   return TRUE;
@@ -1139,6 +1226,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_CUTOFF:
       self->cutoff = g_value_get_double (value);
       break;
+    case PROP_WARP:
+      self->warp = (GstStableflowWarp) g_value_get_enum (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1213,6 +1303,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_CUTOFF:
       g_value_set_double (value, self->cutoff);
+      break;
+    case PROP_WARP:
+      g_value_set_enum (value, self->warp);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -1363,6 +1456,17 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "CSV file to write the per-frame figures to (none if unset)", NULL,
           ready));
 
+  g_object_class_install_property (gobject_class, PROP_WARP,
+      g_param_spec_enum ("warp", "Warp",
+          "Where the correction is applied. affine-meta: the pixels go on "
+          "as they came, each buffer with a GstVideoAffineTransformationMeta "
+          "holding the matrix the CPU warp would apply (border's zoom "
+          "included), so that a GL sink or glvideomixer warps on the GPU "
+          "and the warp costs no CPU; what a correction beyond the zoom "
+          "uncovers shows the sink's background, as border=black would "
+          "(border=zoom or crop never uncovers any)",
+          GST_TYPE_STABLEFLOW_WARP, DEFAULT_WARP, playing));
+
   gst_element_class_set_static_metadata (element_class,
       "StableFlow video stabilizer", "Filter/Effect/Video",
       "Removes camera shake in real time: a path planned over the frames "
@@ -1381,6 +1485,8 @@ gst_stableflow_class_init (GstStableflowClass * klass)
   trans_class->query = GST_DEBUG_FUNCPTR (gst_stableflow_query);
   trans_class->propose_allocation =
       GST_DEBUG_FUNCPTR (gst_stableflow_propose_allocation);
+  trans_class->decide_allocation =
+      GST_DEBUG_FUNCPTR (gst_stableflow_decide_allocation);
   trans_class->start = GST_DEBUG_FUNCPTR (gst_stableflow_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_stableflow_stop);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_stableflow_set_info);
@@ -1396,6 +1502,7 @@ gst_stableflow_class_init (GstStableflowClass * klass)
       (GstPluginAPIFlags) 0);
   gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_SMOOTHER,
       (GstPluginAPIFlags) 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_STABLEFLOW_WARP, (GstPluginAPIFlags) 0);
 }
 
 static void
@@ -1411,6 +1518,7 @@ gst_stableflow_init (GstStableflow * self)
   self->lookahead = DEFAULT_LOOKAHEAD;
   self->crop = DEFAULT_CROP;
   self->cutoff = DEFAULT_CUTOFF;
+  self->warp = DEFAULT_WARP;
   self->sigma = DEFAULT_SIGMA;
   self->border = DEFAULT_BORDER;
   self->max_shift = DEFAULT_MAX_SHIFT;

@@ -46,6 +46,12 @@ typedef enum {
   GST_STABLEFLOW_SMOOTHER_PHYSICS,
 } GstStableflowSmoother;
 
+typedef enum {
+  GST_STABLEFLOW_WARP_PIXELS,
+  GST_STABLEFLOW_WARP_AFFINE_META,
+  GST_STABLEFLOW_WARP_AUTO,
+} GstStableflowWarp;
+
 GST_ELEMENT_REGISTER_DECLARE (stableflow);
 
 G_END_DECLS
