@@ -33,6 +33,7 @@ if gst_check_dep.found()
     'test_stableflow' : [[], 'element', 300],
     'test_shake' : [[], 'element', 300],
     'test_fuzz' : [[], 'element', 300],
+    'test_affine_meta' : [[], 'element', 300],
     # Bounds each of its waits and its whole run (60 s) itself.
     'test_rtsp' : [[gst_base_dep, gst_rtsp_server_dep], 'live', 120],
   }
