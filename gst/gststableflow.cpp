@@ -46,6 +46,10 @@
  * |[
  * gst-launch-1.0 rtspsrc location=rtsp://mast-camera/stream ! decodebin ! videoconvert ! stableflow tripod=true ! videoconvert ! autovideosink
  * ]| A camera on a swaying mast: the view is held still.
+ * |[
+ * gst-launch-1.0 v4l2src ! videoconvert ! stableflow warp=affine-meta border=zoom ! glupload ! glimagesink
+ * ]| The GPU warps: the pixels go on untouched, with the correction in a
+ * GstVideoAffineTransformationMeta that the GL sink applies.
  */
 
 #ifdef HAVE_CONFIG_H
