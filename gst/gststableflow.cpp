@@ -417,8 +417,8 @@ gst_stableflow_warp_get_type (void)
     {GST_STABLEFLOW_WARP_PIXELS, "Warp the pixels on the CPU", "pixels"},
     {GST_STABLEFLOW_WARP_AFFINE_META,
           "Leave the pixels alone and attach the correction as a "
-          "GstVideoAffineTransformationMeta, for a GL sink or glvideomixer "
-          "to warp on the GPU", "affine-meta"},
+          "GstVideoAffineTransformationMeta, for a GL sink (glimagesink, "
+          "gtkglsink) to warp on the GPU", "affine-meta"},
     {GST_STABLEFLOW_WARP_AUTO,
           "affine-meta when downstream says in the ALLOCATION query that it "
           "applies the meta, pixels otherwise", "auto"},
@@ -1086,8 +1086,9 @@ gst_stableflow_propose_allocation (GstBaseTransform * trans,
 }
 
 /* warp=auto: a GL sink (glimagesink, through glupload and glcolorconvert,
- * which pass the question on) or glvideomixer lists the meta in its answer
- * to the ALLOCATION query when it applies it. */
+ * which pass the question on) lists the meta in its answer to the
+ * ALLOCATION query when it applies it.  So does glvideomixer, which may
+ * read the meta's y axis the other way (docs/usage.md). */
 static gboolean
 gst_stableflow_decide_allocation (GstBaseTransform * trans, GstQuery * query)
 {
@@ -1465,8 +1466,8 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "Where the correction is applied. affine-meta: the pixels go on "
           "as they came, each buffer with a GstVideoAffineTransformationMeta "
           "holding the matrix the CPU warp would apply (border's zoom "
-          "included), so that a GL sink or glvideomixer warps on the GPU "
-          "and the warp costs no CPU; what a correction beyond the zoom "
+          "included), so that a GL sink (glimagesink, gtkglsink) warps on "
+          "the GPU and the warp costs no CPU; what a correction beyond the zoom "
           "uncovers shows the sink's background, as border=black would "
           "(border=zoom or crop never uncovers any)",
           GST_TYPE_STABLEFLOW_WARP, DEFAULT_WARP, playing));

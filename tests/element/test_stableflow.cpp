@@ -1355,6 +1355,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
     {"motion-model", "translation", "similarity"},
     {"denoise", "median", "gaussian"},
     {"post-messages", "true", "false"},
+    {"warp", "affine-meta", "pixels"},
   };
   std::vector < GstHarnessThread * >threads;
   for (const auto & f:flips) {
