@@ -33,7 +33,10 @@ if gst_check_dep.found()
     'test_stableflow' : [[], 'element', 300],
     'test_shake' : [[], 'element', 300],
     'test_fuzz' : [[], 'element', 300],
-    'test_affine_meta' : [[], 'element', 300],
+    # Reads its meta back through GStreamer's GL library as glimagesink does
+    # (gstreamer-gl-1.0 comes with libgstreamer-plugins-base1.0-dev).
+    'test_affine_meta' : [[dependency('gstreamer-gl-1.0', version : gst_req)],
+      'element', 300],
     # Bounds each of its waits and its whole run (60 s) itself.
     'test_rtsp' : [[gst_base_dep, gst_rtsp_server_dep], 'live', 120],
   }

@@ -19,6 +19,7 @@
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
 #include <gst/video/gstvideoaffinetransformationmeta.h>
+#include <gst/gl/gl.h>
 
 #define FPS 30
 #define FRAME_DURATION (GST_SECOND / FPS)
@@ -244,6 +245,38 @@ pixel_map_of_figures (GstBuffer * buf, const cv::Size & size)
       n, c, cy - n * cx - c * cy + dy);
 }
 
+/* Where glimagesink (1.22, gstglimagesink.c) takes each window pixel of a
+ * W x H window from, in input pixels: the inverse map, worked out the GL
+ * way round as an independent reading of the meta.  The meta goes through
+ * GStreamer's GL library into NDC; the vertex shader draws the picture's
+ * quad at u_transformation * a_position, the uniform uploaded untransposed
+ * (column-major); the quad's vertex (1, 1) has texture coordinates (1, 0)
+ * and (-1, -1) has (0, 1), and t = 0 is the frame's first row. */
+static cv::Matx23d
+glimagesink_source_map (GstVideoAffineTransformationMeta * meta,
+    const cv::Size & size)
+{
+  gfloat ndc[16];
+  gst_gl_get_affine_transformation_meta_as_ndc (meta, ndc);
+  /* w stays 1 and z does not reach x and y: a 2-D affine map. */
+  fail_unless (ndc[3] == 0.0f && ndc[7] == 0.0f && ndc[15] == 1.0f);
+  fail_unless (ndc[8] == 0.0f && ndc[9] == 0.0f);
+  const double w = size.width, h = size.height;
+  const cv::Matx33d drawn (ndc[0], ndc[4], ndc[12], ndc[1], ndc[5], ndc[13],
+      0, 0, 1);
+  /* The quad's (x, y) -> (s, t) = ((x + 1) / 2, (1 - y) / 2). */
+  const cv::Matx33d quad_texcoord (0.5, 0, 0.5, 0, -0.5, 0.5, 0, 0, 1);
+  /* Window pixel (c, r), r from the top, at NDC ((2c + 1) / W - 1,
+   * 1 - (2r + 1) / H); texel (i, j) at s = (i + 0.5) / W, t = (j + 0.5) / H. */
+  const cv::Matx33d window_ndc (2 / w, 0, 1 / w - 1, 0, -2 / h, 1 - 1 / h,
+      0, 0, 1);
+  const cv::Matx33d texel (w, 0, -0.5, 0, h, -0.5, 0, 0, 1);
+  const cv::Matx33d source = texel * quad_texcoord * drawn.inv () *
+      window_ndc;
+  return cv::Matx23d (source (0, 0), source (0, 1), source (0, 2),
+      source (1, 0), source (1, 1), source (1, 2));
+}
+
 /* The largest distance between where two maps put the frame's corners. */
 static double
 corner_distance (const cv::Matx23d & a, const cv::Matx23d & b,
@@ -362,6 +395,13 @@ GST_START_TEST (test_the_meta_is_the_cpu_warp)
           "grey levels from the CPU's", i, p, worst);
     }
     const cv::Mat luma = plane_of (clip[i], &info, 0);
+    cv::Matx23d glimagesink_forward;
+    cv::invertAffineTransform (glimagesink_source_map
+        ((GstVideoAffineTransformationMeta *) meta, size), glimagesink_forward);
+    const int on_screen = warp_difference (luma, plane_of (cpu_out[i], &info,
+            0), glimagesink_forward);
+    fail_unless (on_screen <= 2, "frame %u: glimagesink would show the "
+        "picture %d grey levels from the CPU's warp", i, on_screen);
     mirrored_worst = std::max (mirrored_worst, warp_difference (luma,
             plane_of (cpu_out[i], &info, 0), pixel_map_of (meta->matrix, size,
                 true)));
