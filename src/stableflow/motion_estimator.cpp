@@ -37,6 +37,12 @@ constexpr double kPredictedMatch = 1.5;
 // second's memory at 30 fps, shorter than any intended motion's start.
 constexpr double kPredictionRate = 0.1;
 
+// Spread the corners: a minimum distance relative to the image keeps them
+// from clustering on one textured thing.
+double min_corner_distance(const cv::Size& size) {
+  return std::max(4.0, std::min(size.width, size.height) / 40.0);
+}
+
 cv::Point2f frame_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
 }
@@ -77,6 +83,28 @@ void LkMotionEstimator::reset() {
   prediction_ = Similarity();
 }
 
+// The strongest corners of the frame, topped up when fewer than 60% of
+// max_features remain.
+void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
+  const int wanted = settings_.max_features;
+  if (previous_corners_.size() >= kReplenishShare * wanted) return;
+  mask_around_corners(gray.size());
+  const int missing = wanted - static_cast<int>(previous_corners_.size());
+  cv::goodFeaturesToTrack(gray, fresh_, missing, settings_.quality,
+                          min_corner_distance(gray.size()), mask_);
+  previous_corners_.insert(previous_corners_.end(), fresh_.begin(),
+                           fresh_.end());
+}
+
+// The mask that keeps new corners away from the ones still tracked.
+void LkMotionEstimator::mask_around_corners(const cv::Size& size) {
+  const int radius = static_cast<int>(min_corner_distance(size));
+  mask_.create(size, CV_8U);
+  mask_.setTo(255);
+  for (const cv::Point2f& p : previous_corners_)
+    cv::circle(mask_, p, radius, cv::Scalar(0), -1);
+}
+
 // The corners are sought cell by cell, each cell with its share of
 // max_features and a quality relative to its own best corner: a global
 // search takes the strongest corners, which cluster on the most textured
@@ -86,6 +114,10 @@ void LkMotionEstimator::reset() {
 // flat cells (a white wall's noise) empty.
 void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
   if (gray.cols < 8 || gray.rows < 8) return;
+  if (!settings_.fixed_camera) {
+    replenish_strongest(gray);
+    return;
+  }
   const CornerGrid grid(gray.size());
   const int per_cell =
       std::max(1, settings_.max_features / grid.cells());
@@ -102,15 +134,8 @@ void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
   }
   if (!any) return;
 
-  // Spread the corners: a minimum distance relative to the image keeps them
-  // from clustering inside a cell; the mask keeps new corners away from the
-  // ones still tracked.
-  const double min_distance =
-      std::max(4.0, std::min(gray.cols, gray.rows) / 40.0);
-  mask_.create(gray.size(), CV_8U);
-  mask_.setTo(255);
-  for (const cv::Point2f& p : previous_corners_)
-    cv::circle(mask_, p, static_cast<int>(min_distance), cv::Scalar(0), -1);
+  const double min_distance = min_corner_distance(gray.size());
+  mask_around_corners(gray.size());
   cv::cornerMinEigenVal(gray, eigen_, kCornerBlock);
   double frame_best = 0;
   cv::minMaxLoc(eigen_, nullptr, &frame_best);
@@ -371,13 +396,13 @@ MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           std::vector<unsigned char>* inliers_out,
                           const Similarity* prediction) {
   Group best = fit_group(from, to, size, settings, {});
-  if (best.estimate.valid) {
+  if (best.estimate.valid && settings.fixed_camera) {
     std::vector<unsigned char> rest(from.size());
     for (size_t i = 0; i < from.size(); ++i) rest[i] = !best.mask[i];
     Group second = fit_group(from, to, size, settings, rest);
     if (better_camera(second, best, prediction, size)) best = std::move(second);
   }
-  if (best.estimate.valid && prediction) {
+  if (best.estimate.valid && settings.fixed_camera && prediction) {
     const cv::Point2f centre = frame_centre(size);
     std::vector<unsigned char> near(from.size());
     for (size_t i = 0; i < from.size(); ++i) {

@@ -20,6 +20,7 @@ LkEstimatorSettings estimator_settings_from(const StabilizerSettings& s) {
   LkEstimatorSettings e;
   e.max_features = s.max_features;
   e.model = s.model;
+  e.fixed_camera = s.tripod;
   return e;
 }
 
@@ -54,7 +55,8 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
   if (sigma_changed) weights_ = gaussian_weights(radius_, settings_.sigma);
   const LkEstimatorSettings e = estimator_settings_from(settings_);
   if (e.max_features != estimator_settings_.max_features ||
-      e.model != estimator_settings_.model) {
+      e.model != estimator_settings_.model ||
+      e.fixed_camera != estimator_settings_.fixed_camera) {
     estimator_settings_ = e;
     if (auto* lk = dynamic_cast<LkMotionEstimator*>(estimator_.get()))
       lk->configure(e);

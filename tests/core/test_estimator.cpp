@@ -375,6 +375,7 @@ TEST(an_object_denser_than_the_background_is_not_the_camera) {
   std::vector<cv::Point2f> from, to;
   background_and_object(45, 110, cv::Point2f(4.0f, -2.0f), rng, from, to);
   LkEstimatorSettings s;
+  s.fixed_camera = true;
   const MotionEstimate largest = fit_similarity(
       from, to, size, s.model, s.ransac_threshold, s.min_inliers, nullptr);
   const MotionEstimate e = fit_motion(from, to, size, s, nullptr);
@@ -404,6 +405,7 @@ TEST(of_groups_spread_alike_the_one_moving_as_predicted_is_the_camera) {
                  (on_object ? cv::Point2f(5.0f, 1.0f) : cv::Point2f(0.3f, 0.f)));
   }
   LkEstimatorSettings s;
+  s.fixed_camera = true;
   const MotionEstimate blind = fit_motion(from, to, size, s, nullptr);
   Similarity still;
   const MotionEstimate e = fit_motion(from, to, size, s, nullptr, &still);
@@ -426,7 +428,9 @@ TEST(a_moving_object_over_a_faint_background_leaves_a_fixed_camera_still) {
   cv::Mat faint;
   texture.convertTo(faint, -1, 0.12, 112);
   const cv::Rect object(200, 80, 213, 240);
-  LkMotionEstimator estimator;
+  LkEstimatorSettings s;
+  s.fixed_camera = true;
+  LkMotionEstimator estimator(s);
   double worst = 0;
   for (int t = 0; t <= 8; ++t) {
     cv::Mat frame = faint(cv::Rect(0, 0, 640, 360)).clone();
@@ -440,4 +444,20 @@ TEST(a_moving_object_over_a_faint_background_leaves_a_fixed_camera_still) {
   }
   std::printf("  largest motion measured %.3f px\n", worst);
   CHECK(worst < 0.2);
+}
+
+// Handheld (fixed_camera off), the largest group is the camera, as it
+// measured better on handheld footage: the same tracks as above give the
+// object's motion.
+TEST(a_handheld_camera_takes_the_largest_group) {
+  const cv::Size size(480, 270);
+  cv::RNG rng(21);
+  std::vector<cv::Point2f> from, to;
+  background_and_object(45, 110, cv::Point2f(4.0f, -2.0f), rng, from, to);
+  LkEstimatorSettings s;
+  Similarity still;
+  const MotionEstimate e = fit_motion(from, to, size, s, nullptr, &still);
+  CHECK(e.valid);
+  CHECK_NEAR(e.motion.dx, 4.0, 0.1);
+  CHECK_NEAR(e.motion.dy, -2.0, 0.1);
 }
