@@ -1379,8 +1379,10 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "For a fixed camera (a mast, a tripod): hold the view still "
           "instead of following the camera, removing slow sway along with "
           "the shake (97% of it at 0.5 Hz, 84% at 0.2 Hz), and follow only "
-          "a lasting change of aim (within about 10 s). k, k-rotation, "
-          "k-follow and damping are not used while it is on",
+          "a lasting change of aim (within about 10 s); a moving object "
+          "that outnumbers the background's corners is told from the "
+          "camera by its spread and its motion. k, k-rotation, k-follow "
+          "and damping are not used while it is on",
           DEFAULT_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_SMOOTHER,
       g_param_spec_enum ("smoother", "Smoother",
