@@ -37,7 +37,10 @@ struct StabilizerSettings {
   Smoother smoother = Smoother::kPhysics;
   // kPlan: the share of the width and height that may be given up, and
   // the slowest motion removed (slower motion is taken as intended).
-  double crop = 0.15;
+  // 0.2: 10% a side, as phones' preview stabilization allows; it took the
+  // median share of jitter left on the real clips from 0.38 to under 0.3
+  // (docs/benchmarks.md, "Real footage").
+  double crop = 0.2;
   double cutoff_hz = 0.25;
   SpringSettings spring;
   // Frames in the Gaussian pass (odd; 1 = off).  Output waits for the

@@ -284,7 +284,8 @@ double pan_with_sway(double t) { return 40.0 * t + walking_sway(t); }
 }  // namespace
 
 TEST(a_walking_sway_within_the_crop_is_removed) {
-  // 6 px at 1.1 Hz on a 640 px frame: inside the 48 px margin of crop=0.15.
+  // 6 px at 1.1 Hz on a 640 px frame: inside the 48 px margin of crop=0.15
+  // (the planner's own default here).
   const int frames = 300;
   for (auto path : {walking_sway, pan_with_sway}) {
     size_t count = 0;
