@@ -38,7 +38,7 @@ struct StabilizerSettings {
   // kPlan: the share of the width and height that may be given up, and
   // the slowest motion removed (slower motion is taken as intended).
   // 0.2: 10% a side, as phones' preview stabilization allows; it took the
-  // median share of jitter left on the real clips from 0.38 to under 0.3
+  // median share of jitter left on the real clips from 0.38 to 0.27
   // (docs/benchmarks.md, "Real footage").
   double crop = 0.2;
   double cutoff_hz = 0.25;
