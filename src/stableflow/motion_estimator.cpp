@@ -395,14 +395,17 @@ MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           const LkEstimatorSettings& settings,
                           std::vector<unsigned char>* inliers_out,
                           const Similarity* prediction) {
+  // Handheld: the largest group, fitted in place (no copies of the tracks).
+  if (!settings.fixed_camera)
+    return fit_one_group(from, to, size, settings, inliers_out);
   Group best = fit_group(from, to, size, settings, {});
-  if (best.estimate.valid && settings.fixed_camera) {
+  if (best.estimate.valid) {
     std::vector<unsigned char> rest(from.size());
     for (size_t i = 0; i < from.size(); ++i) rest[i] = !best.mask[i];
     Group second = fit_group(from, to, size, settings, rest);
     if (better_camera(second, best, prediction, size)) best = std::move(second);
   }
-  if (best.estimate.valid && settings.fixed_camera && prediction) {
+  if (best.estimate.valid && prediction) {
     const cv::Point2f centre = frame_centre(size);
     std::vector<unsigned char> near(from.size());
     for (size_t i = 0; i < from.size(); ++i) {
