@@ -345,6 +345,12 @@ void background_and_object(int background, int object,
   }
 }
 
+// 45 background tracks against 110 on an object moving by (4, -2) px.
+void denser_object(std::vector<cv::Point2f>& from, std::vector<cv::Point2f>& to) {
+  cv::RNG rng(21);
+  background_and_object(45, 110, cv::Point2f(4.0f, -2.0f), rng, from, to);
+}
+
 }  // namespace
 
 TEST(corner_grid_cells_partition_the_image) {
@@ -371,9 +377,8 @@ TEST(corner_grid_cells_partition_the_image) {
 // over twice the frame.
 TEST(an_object_denser_than_the_background_is_not_the_camera) {
   const cv::Size size(480, 270);
-  cv::RNG rng(21);
   std::vector<cv::Point2f> from, to;
-  background_and_object(45, 110, cv::Point2f(4.0f, -2.0f), rng, from, to);
+  denser_object(from, to);
   LkEstimatorSettings s;
   s.fixed_camera = true;
   const MotionEstimate largest = fit_similarity(
@@ -451,9 +456,8 @@ TEST(a_moving_object_over_a_faint_background_leaves_a_fixed_camera_still) {
 // object's motion.
 TEST(a_handheld_camera_takes_the_largest_group) {
   const cv::Size size(480, 270);
-  cv::RNG rng(21);
   std::vector<cv::Point2f> from, to;
-  background_and_object(45, 110, cv::Point2f(4.0f, -2.0f), rng, from, to);
+  denser_object(from, to);
   LkEstimatorSettings s;
   Similarity still;
   const MotionEstimate e = fit_motion(from, to, size, s, nullptr, &still);
