@@ -160,10 +160,6 @@ static const stableflow::StabilizerSettings kDefaults;
  * the memory held counts).  At 30 fps the live one holds 7 frames. */
 #define LIVE_LOOKAHEAD 0.25
 #define FILE_LOOKAHEAD 2.0
-/* smoother=auto plans from this look-ahead on: over a shorter one the
- * plan cannot see a pan from a sway and the physics does better
- * (docs/algorithm.md, "The path planner"). */
-#define PLAN_MIN_LOOKAHEAD 1.0
 
 /* The C++ state lives behind one pointer, created in init and deleted in
  * finalize, so the GObject instance stays a plain C struct. */
@@ -260,6 +256,8 @@ struct _GstStableflow
   gchar *stats_file;
   GstStableflowDenoise denoise;
   GstStableflowSmoother smoother;
+  /* A property only the physics uses was set: smoother=auto runs it. */
+  gboolean physics_asked;
   gdouble lookahead;
   gdouble crop;
   gdouble cutoff;
@@ -394,8 +392,10 @@ gst_stableflow_smoother_get_type (void)
   static GType type = 0;
   static const GEnumValue values[] = {
     {GST_STABLEFLOW_SMOOTHER_AUTO,
-          "Plan when the look-ahead is 1 s or more (files), physics below "
-          "(live)", "auto"},
+          "The plan, at every look-ahead (it leaves less of real handheld "
+          "shake than the physics, on files and live), unless k, k-rotation, "
+          "k-follow, damping, sigma or max-shift is set: then the physics",
+        "auto"},
     {GST_STABLEFLOW_SMOOTHER_PLAN,
           "The smoothest path over the look-ahead whose crop window stays "
           "inside every frame (crop)", "plan"},
@@ -457,7 +457,7 @@ effective_window (gint window, double lookahead_seconds, double fps)
 }
 
 static stableflow::Smoother
-effective_smoother (GstStableflowSmoother smoother, gint window, double fps)
+effective_smoother (GstStableflowSmoother smoother, gboolean physics_asked)
 {
   switch (smoother) {
     case GST_STABLEFLOW_SMOOTHER_PLAN:
@@ -465,8 +465,12 @@ effective_smoother (GstStableflowSmoother smoother, gint window, double fps)
     case GST_STABLEFLOW_SMOOTHER_PHYSICS:
       return stableflow::Smoother::kPhysics;
     default:
-      return (window - 1) / 2 >= PLAN_MIN_LOOKAHEAD * fps - 0.5 ?
-          stableflow::Smoother::kPlan : stableflow::Smoother::kPhysics;
+      /* The plan at every look-ahead: on the real clips at the live 0.25 s
+       * it leaves less than the physics (docs/benchmarks.md); a pipeline
+       * that sets k or another of the physics' own properties asks for the
+       * physics. */
+      return physics_asked ? stableflow::Smoother::kPhysics :
+          stableflow::Smoother::kPlan;
   }
 }
 
@@ -659,7 +663,7 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   GST_OBJECT_LOCK (self);
   const double lookahead = effective_lookahead (self->lookahead, st->live);
   st->window = effective_window (self->window, lookahead, fps);
-  st->smoother = effective_smoother (self->smoother, st->window, fps);
+  st->smoother = effective_smoother (self->smoother, self->physics_asked);
   GST_OBJECT_UNLOCK (self);
   const stableflow::StabilizerSettings settings =
       gst_stableflow_snapshot (self);
@@ -1154,15 +1158,19 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_K:
+      self->physics_asked = TRUE;
       self->k = g_value_get_double (value);
       break;
     case PROP_K_ROTATION:
+      self->physics_asked = TRUE;
       self->k_rotation = g_value_get_double (value);
       break;
     case PROP_K_FOLLOW:
+      self->physics_asked = TRUE;
       self->k_follow = g_value_get_double (value);
       break;
     case PROP_DAMPING:
+      self->physics_asked = TRUE;
       self->damping = (GstStableflowDamping) g_value_get_enum (value);
       break;
     case PROP_TRIPOD:
@@ -1180,12 +1188,14 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
       self->window = g_value_get_int (value);
       break;
     case PROP_SIGMA:
+      self->physics_asked = TRUE;
       self->sigma = g_value_get_double (value);
       break;
     case PROP_BORDER:
       self->border = (GstStableflowBorder) g_value_get_enum (value);
       break;
     case PROP_MAX_SHIFT:
+      self->physics_asked = TRUE;
       self->max_shift = g_value_get_double (value);
       break;
     case PROP_MAX_ANGLE:

@@ -222,6 +222,13 @@ void Stabilizer::plan_frame(size_t position) {
     seconds += frames_[i].step_seconds;
   }
   const double rate = plan_window_.size() / std::max(seconds, 1e-6);
+  const size_t held = plan_window_.size();
+  // Beyond the newest frame (not at the end of the stream or of the scene,
+  // where the path ends), the camera stays where that frame has it.
+  if (scene_end == frames_.size() && held == static_cast<size_t>(radius_) + 1) {
+    const Similarity newest = plan_window_.back();
+    plan_window_.resize(held + predicted_frames(rate), newest);
+  }
   const PlannerSettings p = planner_settings();
   const std::vector<Similarity>& plan =
       planner_.plan(plan_window_, plan_past_, rate, p);
@@ -245,12 +252,25 @@ void Stabilizer::plan_frame(size_t position) {
   } else if (settings_.border == BorderMode::kZoom ||
              settings_.border == BorderMode::kFill) {
     corrections_.clear();
-    for (size_t j = 0; j < plan.size(); ++j)
+    for (size_t j = 0; j < held; ++j)
       corrections_.push_back(plan[j] - plan_window_[j]);
-    r.zoom = scheduled_zoom(corrections_, PathPlanner::crop_zoom(p.crop));
+    r.zoom = scheduled_zoom(corrections_, plan_zoom_ceiling(rate));
   } else {
     r.zoom = 1.0;
   }
+}
+
+size_t Stabilizer::predicted_frames(double rate_hz) const {
+  const double missing = settings_.plan_horizon * rate_hz - radius_;
+  return missing > 0.5 ? static_cast<size_t>(std::lround(missing)) : 0;
+}
+
+double Stabilizer::plan_zoom_ceiling(double rate_hz) const {
+  const double ceiling = PathPlanner::crop_zoom(settings_.crop);
+  const bool predicts = predicted_frames(rate_hz) > 0;
+  if (settings_.border == BorderMode::kFill && predicts)
+    return std::min(ceiling, kPredictedFillZoomCeiling);
+  return ceiling;
 }
 
 double Stabilizer::scheduled_zoom(const std::vector<Similarity>& corrections,

@@ -42,6 +42,15 @@ struct StabilizerSettings {
   // (docs/benchmarks.md, "Real footage").
   double crop = 0.2;
   double cutoff_hz = 0.25;
+  // kPlan: the least time ahead, in seconds, the plan spans.  Where the
+  // frames held cover less (a live look-ahead), the camera is taken to stay
+  // where the newest frame has it for the rest: real handheld shake is
+  // mostly sway at 0.5-2 Hz around a fixed aim, and a plan that ends at the
+  // newest frame takes each sway for the start of a turn (docs/algorithm.md,
+  // "The plan at a live look-ahead").  The window's crop then bounds only
+  // the frames held, so with BorderMode::kFill the zoom stops at
+  // kPredictedFillZoomCeiling and a larger correction is filled.
+  double plan_horizon = 1.25;
   SpringSettings spring;
   // Frames in the Gaussian pass (odd; 1 = off).  Output waits for the
   // (window - 1) / 2 frames after it: with kPlan, they are what it plans over.
@@ -129,6 +138,10 @@ class Stabilizer {
   // sets its paths and correction, and leaves the plan in plan_.
   void plan_frame(size_t position);
   PlannerSettings planner_settings() const;
+  // kPlan: how many frames beyond those held (at `rate_hz`) the plan takes
+  // the camera to stay still for (see plan_horizon).
+  size_t predicted_frames(double rate_hz) const;
+  double plan_zoom_ceiling(double rate_hz) const;
   // The zoom of the frame at `position` given each frame's correction from
   // there on as far as is known (needs[0] is that frame's).
   double scheduled_zoom(const std::vector<Similarity>& corrections,

@@ -46,6 +46,12 @@ enum class BorderMode {
 // height stay in view.
 constexpr double kFillZoomCeiling = 1.075;
 
+// The largest zoom of BorderMode::kFill under a plan that looks beyond the
+// frames it holds (a live look-ahead, see StabilizerSettings::plan_horizon):
+// 90% of the width and height stay in view, as phones' preview
+// stabilization allows.
+constexpr double kPredictedFillZoomCeiling = 1.0 / 0.9;
+
 // What the motion estimator found between the previous frame and this one.
 struct MotionEstimate {
   Similarity motion;     // maps previous-frame points to this frame's points

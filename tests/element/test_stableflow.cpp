@@ -844,12 +844,14 @@ uncovered_pixels (GstBuffer * out, const cv::Size & size)
   return points;
 }
 
+/* `ceiling`: the zoom border=fill stops at under `settings`. */
 static void
-check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format)
+check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format,
+    const gchar * settings, double ceiling)
 {
-  /* Shake of 8 px RMS and 1.5 degrees: more than a zoom of 1.075 covers. */
+  /* Shake of 8 px RMS and 1.5 degrees: more than a zoom of 1.11 covers. */
   GstVideoInfo info = video_info (format, 320, 180);
-  GstHarness *h = harness_for (&info);
+  GstHarness *h = harness_for (&info, settings);
   stableflow::ShakeSettings shake;
   shake.seed = 4;
   shake.translation = 8.0;
@@ -864,8 +866,8 @@ check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format)
   cv::Mat previous = luma_of (out[0], &info);
   for (guint i = 1; i < out.size (); ++i) {
     const cv::Mat luma = luma_of (out[i], &info);
-    fail_unless (figure (out[i], "zoom") <= stableflow::kFillZoomCeiling +
-        1e-9, "frame %u: zoom %.4f", i, figure (out[i], "zoom"));
+    fail_unless (figure (out[i], "zoom") <= ceiling + 1e-9,
+        "frame %u: zoom %.4f", i, figure (out[i], "zoom"));
     const std::vector < cv::Point > holes = uncovered_pixels (out[i],
         cv::Size (320, 180));
     if (!holes.empty ()) {
@@ -888,8 +890,14 @@ check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format)
 
 GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
 {
-  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_GRAY8);
-  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420);
+  /* The harness is live: the default is the plan, which looks beyond the
+   * frames it holds and stops its zoom at 1.11; the physics at 1.075. */
+  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_GRAY8, "",
+      stableflow::kPredictedFillZoomCeiling);
+  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420, "",
+      stableflow::kPredictedFillZoomCeiling);
+  check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420,
+      "smoother=physics", stableflow::kFillZoomCeiling);
 }
 
 GST_END_TEST;
@@ -1031,7 +1039,8 @@ GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
   const Pictures pictures = shaken_pan (&info, 180);
   double lag[2], after[2];
-  const gchar *settings[2] = { "", "k-follow=0" };
+  /* The follower is the physics' (the live default is the plan). */
+  const gchar *settings[2] = { "smoother=physics", "k-follow=0" };
   for (int run = 0; run < 2; ++run) {
     GstHarness *h = harness_for (&info, settings[run]);
     std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
@@ -1042,7 +1051,7 @@ GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
   }
   GST_INFO ("lag during the pan %.2f px (%.2f with k-follow=0), after it "
       "%.2f px (%.2f)", lag[0], lag[1], after[0], after[1]);
-  /* The property reaches the core: the defaults trail the pan by far less
+  /* The property reaches the core: the physics trails the pan by far less
    * than the smoothing spring alone (which runs into the 16 px bound on the
    * correction: measured 3.1 against 15.1 px), and swing past its stop,
    * abrupt here, by less (6.5 against 12.5 px). */
@@ -1089,25 +1098,31 @@ GST_START_TEST (test_the_tripod_mode_holds_a_swaying_mast_still)
   const guint n = 300;
   const Pictures pictures = swaying (&info, n, 5.0, 0.4);
   double range[2];
-  const gchar *settings[2] = { "", "tripod=true" };
-  for (int run = 0; run < 2; ++run) {
+  const gchar *settings[3] = { "smoother=physics", "tripod=true", "" };
+  double range_default = 0.0;
+  for (int run = 0; run < 3; ++run) {
     GstHarness *h = harness_for (&info, settings[run]);
     std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
     fail_unless_equals_int (out.size (), n);
     /* From 6 s on: the tripod settles from its first guess (the mean of
      * the first frames, off the sway's centre) over the first seconds. */
-    range[run] = output_range_x (out, 180, n);
+    const double moved = output_range_x (out, 180, n);
+    if (run < 2)
+      range[run] = moved;
+    else
+      range_default = moved;
     unref_all (out);
     gst_harness_teardown (h);
   }
-  GST_INFO ("the output moves over %.2f px at the defaults, %.2f px with "
-      "tripod=true", range[0], range[1]);
-  /* The defaults take a sway this slow for intended motion and follow
+  GST_INFO ("the output moves over %.2f px with the physics, %.2f px with "
+      "tripod=true (%.2f px at the live default, the plan)", range[0],
+      range[1], range_default);
+  /* The physics takes a sway this slow for intended motion and follows
    * most of its 10 px; the tripod holds the view (measured: 11.17 px
    * against 0.82). */
-  fail_unless (range[0] > 6.0, "the defaults moved %.2f px", range[0]);
+  fail_unless (range[0] > 6.0, "the physics moved %.2f px", range[0]);
   fail_unless (range[1] < 0.25 * range[0], "tripod=true moved %.2f px, "
-      "the defaults %.2f px", range[1], range[0]);
+      "the physics %.2f px", range[1], range[0]);
 }
 
 GST_END_TEST;
@@ -1596,10 +1611,10 @@ GST_START_TEST (test_the_plan_holds_a_walking_sway)
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
   const guint n = 180;
   const Pictures pictures = swaying (&info, n, 6.0, 1.1);
-  double left[2];
+  double left[3];
   /* The harness is a live source: the file's look-ahead is asked for. */
-  const gchar *settings[2] = { "", "lookahead=2" };
-  for (int run = 0; run < 2; ++run) {
+  const gchar *settings[3] = { "smoother=physics", "lookahead=2", "" };
+  for (int run = 0; run < 3; ++run) {
     GstHarness *h = harness_for (&info, settings[run]);
     std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
     fail_unless_equals_int (out.size (), n);
@@ -1611,14 +1626,20 @@ GST_START_TEST (test_the_plan_holds_a_walking_sway)
     gst_harness_teardown (h);
   }
   const double input = own_sway (pictures);
-  GST_INFO ("sway and shake left: input %.2f px, live default %.2f px, "
-      "planned 2 s ahead %.2f px", input, left[0], left[1]);
+  GST_INFO ("sway and shake left: input %.2f px, live physics %.2f px, "
+      "planned 2 s ahead %.2f px, planned live (the default) %.2f px", input,
+      left[0], left[1], left[2]);
   /* The live physics takes much of a sway this slow for intended motion;
    * the plan, seeing 2 s ahead, holds it within its crop. */
   fail_unless (left[1] < 0.2 * input, "the plan left %.2f of %.2f px",
       left[1], input);
   fail_unless (left[1] < 0.5 * left[0], "the plan left %.2f px, the live "
-      "default %.2f px", left[1], left[0]);
+      "physics %.2f px", left[1], left[0]);
+  /* Live, the plan sees 0.25 s and takes the camera to stay put beyond:
+   * a sway, which comes back, is held better than by the physics
+   * (measured: 0.33 against 0.46 px). */
+  fail_unless (left[2] < 0.85 * left[0], "the live plan left %.2f px, the "
+      "live physics %.2f px", left[2], left[0]);
 }
 
 GST_END_TEST;
