@@ -14,16 +14,20 @@
  *
  * How far ahead it looks is `lookahead`: 2 s where upstream is not live (a
  * file), 0.25 s where it is (a camera), as upstream's answer to the LATENCY
- * query says.  Over 1 s or more (`smoother=auto`) a path planner takes the
- * smoothest path whose crop window, `crop` of the frame smaller, stays
- * inside every frame it can see, following motion slower than `cutoff` and
- * holding the rest, a walker's sway included.  Below that, the thesis'
- * physics runs: a centred Gaussian smooths the path, a virtual camera
- * follows it on a critically damped spring whose damper is guided by the
- * path ahead (and pulled onto a stiffer spring, `k-follow`, while it lags
- * behind a pan by more than the shake); what a correction beyond a zoom of
- * 1.075 uncovers keeps what the previous output frame showed there
- * (`border`).  `tripod` holds a fixed camera's view still instead.
+ * query says.  A path planner takes the smoothest path whose crop window,
+ * `crop` of the frame smaller, stays inside every frame it can see,
+ * following motion slower than `cutoff` and holding the rest, a walker's
+ * sway included; live, it takes the camera to stay where it is beyond the
+ * frames it holds (sway comes back), zooms at most 1.11 and fills what a
+ * larger correction uncovers from the previous output frame.  The thesis'
+ * physics runs when asked for (`smoother=physics`, or `k` and the other
+ * properties only it uses set): a centred Gaussian smooths the path, a
+ * virtual camera follows it on a critically damped spring whose damper is
+ * guided by the path ahead (and pulled onto a stiffer spring, `k-follow`,
+ * while it lags behind a pan by more than the shake); what a correction
+ * beyond a zoom of 1.075 uncovers keeps what the previous output frame
+ * showed there (`border`).  `tripod` holds a fixed camera's view still
+ * instead.
  *
  * Output lags input by the look-ahead (as many frames as it covers at the
  * stream's rate), which the element reports in the LATENCY query; every
@@ -40,6 +44,9 @@
  * |[
  * gst-launch-1.0 v4l2src ! videoconvert ! stableflow lookahead=0.15 ! videoconvert ! autovideosink
  * ]| A webcam with less delay (4 frames at 30 fps).
+ * |[
+ * gst-launch-1.0 rtspsrc location=rtsp://cam/stream ! decodebin ! videoconvert ! stableflow k=1.9 ! videoconvert ! autovideosink
+ * ]| The thesis' physics at its stiffness (a camera that pans often).
  * |[
  * gst-launch-1.0 rtspsrc location=rtsp://cam/stream ! decodebin ! videoconvert ! stableflow lookahead=1.5 crop=0.1 ! videoconvert ! autovideosink
  * ]| A live camera planned 1.5 s ahead, giving up at most 10% of the frame.
@@ -319,9 +326,11 @@ gst_stableflow_border_get_type (void)
           "ahead of it and relaxing slowly (at most what crop uses)",
         "zoom"},
     {GST_STABLEFLOW_BORDER_FILL,
-          "As zoom, up to a zoom of 1.075 (93% of the frame kept); pixels "
-          "a larger correction uncovers keep what the previous output frame "
-          "showed there", "fill"},
+          "As zoom, up to crop's zoom under the plan on a file (nothing "
+          "left uncovered), 1.11 under the plan live (90% of the frame "
+          "kept), 1.075 under the physics (93%); pixels a larger correction "
+          "uncovers keep what the previous output frame showed there",
+        "fill"},
     {0, NULL, NULL},
   };
   return register_enum_once (&type, "GstStableflowBorder", values);
