@@ -18,8 +18,9 @@
  * `crop` of the frame smaller, stays inside every frame it can see,
  * following motion slower than `cutoff` and holding the rest, a walker's
  * sway included; live, it takes the camera to stay where it is beyond the
- * frames it holds (sway comes back), zooms at most 1.11 and fills what a
- * larger correction uncovers from the previous output frame.  The thesis'
+ * frames it holds (sway comes back) and, with border=fill, zooms at most
+ * 1.11 and fills what a larger correction uncovers from the previous
+ * output frame.  The thesis'
  * physics runs when asked for (`smoother=physics`, or `k` and the other
  * properties only it uses set): a centred Gaussian smooths the path, a
  * virtual camera follows it on a critically damped spring whose damper is
@@ -167,6 +168,10 @@ static const stableflow::StabilizerSettings kDefaults;
  * the memory held counts).  At 30 fps the live one holds 7 frames. */
 #define LIVE_LOOKAHEAD 0.25
 #define FILE_LOOKAHEAD 2.0
+
+/* Said by each property only the physics uses. */
+#define PHYSICS_ONLY " (the physics: set before the stream starts, it " \
+  "makes smoother=auto run the physics)"
 
 /* The C++ state lives behind one pointer, created in init and deleted in
  * finalize, so the GObject instance stays a plain C struct. */
@@ -673,6 +678,8 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   const double lookahead = effective_lookahead (self->lookahead, st->live);
   st->window = effective_window (self->window, lookahead, fps);
   st->smoother = effective_smoother (self->smoother, self->physics_asked);
+  const bool physics_asked = self->smoother == GST_STABLEFLOW_SMOOTHER_AUTO &&
+      self->physics_asked;
   GST_OBJECT_UNLOCK (self);
   const stableflow::StabilizerSettings settings =
       gst_stableflow_snapshot (self);
@@ -699,9 +706,10 @@ gst_stableflow_set_info (GstVideoFilter * filter, GstCaps * incaps,
   st->reported_latency = latency;
 
   GST_INFO_OBJECT (self, "configured for %" GST_PTR_FORMAT ", upstream %s, "
-      "delay %d frames, smoother %s", incaps, st->live ? "live" : "not live",
-      st->stabilizer->delay_frames (),
-      st->smoother == stableflow::Smoother::kPlan ? "plan" : "physics");
+      "delay %d frames, smoother %s%s", incaps,
+      st->live ? "live" : "not live", st->stabilizer->delay_frames (),
+      st->smoother == stableflow::Smoother::kPlan ? "plan" : "physics",
+      physics_asked ? " (a property of the physics was set)" : "");
   return TRUE;
 }
 
@@ -1158,6 +1166,18 @@ gst_stableflow_stop (GstBaseTransform * trans)
 
 /* ---- properties ---- */
 
+/* A property only the physics uses, set while the smoother is still to be
+ * chosen (before the stream starts), asks smoother=auto for the physics;
+ * set while playing it only changes the physics if that already runs.
+ * Called under the object lock. */
+static void
+ask_for_physics (GstStableflow * self)
+{
+  if (GST_STATE (self) <= GST_STATE_READY &&
+      GST_STATE_PENDING (self) <= GST_STATE_READY)
+    self->physics_asked = TRUE;
+}
+
 static void
 gst_stableflow_set_property (GObject * object, guint prop_id,
     const GValue * value, GParamSpec * pspec)
@@ -1167,19 +1187,19 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_K:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->k = g_value_get_double (value);
       break;
     case PROP_K_ROTATION:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->k_rotation = g_value_get_double (value);
       break;
     case PROP_K_FOLLOW:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->k_follow = g_value_get_double (value);
       break;
     case PROP_DAMPING:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->damping = (GstStableflowDamping) g_value_get_enum (value);
       break;
     case PROP_TRIPOD:
@@ -1197,14 +1217,14 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
       self->window = g_value_get_int (value);
       break;
     case PROP_SIGMA:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->sigma = g_value_get_double (value);
       break;
     case PROP_BORDER:
       self->border = (GstStableflowBorder) g_value_get_enum (value);
       break;
     case PROP_MAX_SHIFT:
-      self->physics_asked = TRUE;
+      ask_for_physics (self);
       self->max_shift = g_value_get_double (value);
       break;
     case PROP_MAX_ANGLE:
@@ -1372,12 +1392,12 @@ gst_stableflow_class_init (GstStableflowClass * klass)
       g_param_spec_double ("k", "Spring constant",
           "Stiffness of the spring tying the output to the camera path, in "
           "1/s^2: larger follows the camera more closely (less smoothing), "
-          "smaller smooths more and lags more", MIN_K,
+          "smaller smooths more and lags more" PHYSICS_ONLY, MIN_K,
           stableflow::kMaxSpringConstant, DEFAULT_K, playing));
   g_object_class_install_property (gobject_class, PROP_K_ROTATION,
       g_param_spec_double ("k-rotation", "Rotational spring constant",
           "Stiffness of the rotational spring, in 1/s^2: larger follows "
-          "camera rotation more closely, smaller smooths it more", MIN_K,
+          "camera rotation more closely, smaller smooths it more" PHYSICS_ONLY, MIN_K,
           stableflow::kMaxSpringConstant, DEFAULT_K_ROTATION, playing));
   g_object_class_install_property (gobject_class, PROP_K_FOLLOW,
       g_param_spec_double ("k-follow", "Follower spring constant",
@@ -1387,11 +1407,11 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "closer and stop without a slow catch-up, a merely shaken camera "
           "keeps the first spring's smoothing. At most k: off for x, y and "
           "scale; at most k-rotation: off for rotation; always off with "
-          "window=1 (nothing ahead to tell a pan by)", 0.0,
+          "window=1 (nothing ahead to tell a pan by)" PHYSICS_ONLY, 0.0,
           stableflow::kMaxSpringConstant, DEFAULT_K_FOLLOW, playing));
   g_object_class_install_property (gobject_class, PROP_DAMPING,
       g_param_spec_enum ("damping", "Damping",
-          "What the critically damped damper (c = 2 sqrt(k)) resists",
+          "What the critically damped damper (c = 2 sqrt(k)) resists" PHYSICS_ONLY,
           GST_TYPE_STABLEFLOW_DAMPING, DEFAULT_DAMPING, playing));
   g_object_class_install_property (gobject_class, PROP_TRIPOD,
       g_param_spec_boolean ("tripod", "Tripod",
@@ -1431,12 +1451,13 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "Expert override of lookahead, in frames (odd; an even value is "
           "rounded up): output lags input by (window - 1) / 2 frames, over "
           "which the plan looks ahead and the Gaussian pass averages; "
-          "1 disables both. 0: from lookahead",
+          "1: no delay (the plan assumes the camera stays put beyond the "
+          "frame, the physics has no Gaussian). 0: from lookahead",
           0, MAX_WINDOW, DEFAULT_WINDOW, ready));
   g_object_class_install_property (gobject_class, PROP_SIGMA,
       g_param_spec_double ("sigma", "Sigma",
           "Standard deviation of the Gaussian pass, in frames: larger "
-          "smooths more within the window", 0.1, 100.0, DEFAULT_SIGMA,
+          "smooths more within the window" PHYSICS_ONLY, 0.1, 100.0, DEFAULT_SIGMA,
           playing));
   g_object_class_install_property (gobject_class, PROP_BORDER,
       g_param_spec_enum ("border", "Border",
@@ -1445,7 +1466,7 @@ gst_stableflow_class_init (GstStableflowClass * klass)
   g_object_class_install_property (gobject_class, PROP_MAX_SHIFT,
       g_param_spec_double ("max-shift", "Maximum shift",
           "Largest correction per axis: below 1 a fraction of the frame's "
-          "width and height, from 1 up in pixels", 0.0, 16384.0,
+          "width and height, from 1 up in pixels" PHYSICS_ONLY, 0.0, 16384.0,
           DEFAULT_MAX_SHIFT, playing));
   g_object_class_install_property (gobject_class, PROP_MAX_ANGLE,
       g_param_spec_double ("max-angle", "Maximum angle",

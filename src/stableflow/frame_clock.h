@@ -15,6 +15,7 @@ class FrameClock {
   static constexpr double kMaxStepSeconds = 1.0;
 
   void set_nominal_step(std::optional<double> seconds) { nominal_ = seconds; }
+  std::optional<double> nominal_step() const { return nominal_; }
   void reset() { last_.reset(); }
   // Returns the step to the frame at `timestamp` (seconds, if known).
   double step(std::optional<double> timestamp);

@@ -45,6 +45,7 @@ Stabilizer::Stabilizer(int width, int height,
       estimator_(std::move(estimator)),
       estimator_settings_(estimator_settings_from(settings)),
       planner_(width, height) {
+  plan_window_.reserve(radius_ + 1 + kMaxPredictedFrames);
   if (!estimator_)
     estimator_ = std::make_unique<LkMotionEstimator>(estimator_settings_);
 }
@@ -77,6 +78,7 @@ void Stabilizer::reset() {
   plan_past_.clear();
   radius_ = settings_.radius();
   weights_ = gaussian_weights(radius_, settings_.sigma);
+  plan_window_.reserve(radius_ + 1 + kMaxPredictedFrames);
 }
 
 void Stabilizer::push(const AnalysisInput& input,
@@ -125,7 +127,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   const bool plan = settings_.smoother == Smoother::kPlan && !settings_.tripod;
   if (plan) {
     camera_ = VirtualCamera();
-    plan_frame(position);
+    plan_frame(position, draining);
   } else {
     planner_.reset();
     plan_past_.clear();
@@ -207,7 +209,7 @@ bool all_finite(const std::vector<Similarity>& path) {
 
 }  // namespace
 
-void Stabilizer::plan_frame(size_t position) {
+void Stabilizer::plan_frame(size_t position, bool draining) {
   FrameResult& r = frames_[position];
   const size_t scene_end = scene_of(position).second;
   if (r.scene_cut) {
@@ -225,7 +227,7 @@ void Stabilizer::plan_frame(size_t position) {
   const size_t held = plan_window_.size();
   // Beyond the newest frame (not at the end of the stream or of the scene,
   // where the path ends), the camera stays where that frame has it.
-  if (scene_end == frames_.size() && held == static_cast<size_t>(radius_) + 1) {
+  if (!draining && scene_end == frames_.size()) {
     const Similarity newest = plan_window_.back();
     plan_window_.resize(held + predicted_frames(rate), newest);
   }
@@ -260,14 +262,24 @@ void Stabilizer::plan_frame(size_t position) {
   }
 }
 
-size_t Stabilizer::predicted_frames(double rate_hz) const {
-  const double missing = settings_.plan_horizon * rate_hz - radius_;
-  return missing > 0.5 ? static_cast<size_t>(std::lround(missing)) : 0;
+size_t Stabilizer::predicted_frames(double measured_rate_hz) const {
+  // The nominal rate (the caps') where there is one, not the timestamps':
+  // a burst of frames stamped microseconds apart must not make the window
+  // huge, nor a gap make it short.  Without one, the timestamps', bounded.
+  const std::optional<double> step = clock_.nominal_step();
+  const double rate = step && *step > 0.0 ? 1.0 / *step : measured_rate_hz;
+  const double missing =
+      settings_.plan_horizon * std::clamp(rate, 1.0, 240.0) - radius_;
+  // ceil, not round: 1.25 s at 30 fps is 37.5 frames, and rounding would
+  // hang on the last digit of the timestamps.
+  if (missing <= 1e-6) return 0;
+  return std::min(static_cast<size_t>(std::ceil(missing - 1e-6)),
+                  kMaxPredictedFrames);
 }
 
-double Stabilizer::plan_zoom_ceiling(double rate_hz) const {
+double Stabilizer::plan_zoom_ceiling(double measured_rate_hz) const {
   const double ceiling = PathPlanner::crop_zoom(settings_.crop);
-  const bool predicts = predicted_frames(rate_hz) > 0;
+  const bool predicts = predicted_frames(measured_rate_hz) > 0;
   if (settings_.border == BorderMode::kFill && predicts)
     return std::min(ceiling, kPredictedFillZoomCeiling);
   return ceiling;
@@ -317,7 +329,7 @@ void Stabilizer::trim_history() {
 double Stabilizer::zoom() const {
   switch (settings_.border) {
     case BorderMode::kCrop:
-      return settings_.smoother == Smoother::kPlan
+      return settings_.smoother == Smoother::kPlan && !settings_.tripod
                  ? PathPlanner::crop_zoom(settings_.crop)
                  : crop_zoom(limits(), width_, height_);
     case BorderMode::kZoom:

@@ -116,6 +116,9 @@ class Stabilizer {
   void reset();
 
   double zoom() const;
+  // kPlan: the frames the last plan spanned, those held and those beyond
+  // (see plan_horizon).
+  size_t plan_span() const { return plan_window_.size(); }
   int width() const { return width_; }
   int height() const { return height_; }
 
@@ -136,12 +139,14 @@ class Stabilizer {
                         const Similarity& target) const;
   // kPlan: plans frames_[position] and the frames after it in its scene,
   // sets its paths and correction, and leaves the plan in plan_.
-  void plan_frame(size_t position);
+  void plan_frame(size_t position, bool draining);
   PlannerSettings planner_settings() const;
-  // kPlan: how many frames beyond those held (at `rate_hz`) the plan takes
-  // the camera to stay still for (see plan_horizon).
-  size_t predicted_frames(double rate_hz) const;
-  double plan_zoom_ceiling(double rate_hz) const;
+  // kPlan: how many frames beyond those held the plan takes the camera to
+  // stay still for (see plan_horizon), at the nominal frame rate, or at
+  // `measured_rate_hz` (the timestamps') without one.
+  size_t predicted_frames(double measured_rate_hz) const;
+  double plan_zoom_ceiling(double measured_rate_hz) const;
+  static constexpr size_t kMaxPredictedFrames = 300;  // 1.25 s at 240 fps
   // The zoom of the frame at `position` given each frame's correction from
   // there on as far as is known (needs[0] is that frame's).
   double scheduled_zoom(const std::vector<Similarity>& corrections,

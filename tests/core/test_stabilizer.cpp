@@ -247,4 +247,53 @@ TEST(turning_the_tripod_mode_on_and_off_while_playing_moves_nothing_abruptly) {
   CHECK_LT(std::fabs(behind_after), 0.15 * behind_at_off);
 }
 
+// The live plan's span: the frames held (radius + 1) and as many more as
+// make 1.25 s at the stream's nominal rate, whatever the timestamps say.
+namespace {
+
+size_t span_at(double nominal_step, double timestamp_step, int window,
+               std::vector<size_t>* drained = nullptr) {
+  StabilizerSettings s;
+  s.smoother = Smoother::kPlan;
+  s.window = window;
+  Stabilizer stab(160, 90, s,
+                  std::make_unique<ScriptedEstimator>(
+                      std::vector<Similarity>(200, Similarity{0.5, 0, 0, 0})));
+  if (nominal_step > 0) stab.set_nominal_frame_duration(nominal_step);
+  size_t span = 0;
+  bool same = true;
+  for (int i = 0; i < 200; ++i) {
+    stab.push(blank_input(), i * timestamp_step);
+    // From the second window on: the first frame's step is a guess.
+    if (stab.pop() && i > window + 2) {
+      same = same && (span == 0 || stab.plan_span() == span);
+      span = stab.plan_span();
+    }
+  }
+  CHECK(same);
+  while (stab.pop(true))
+    if (drained) drained->push_back(stab.plan_span());
+  return span;
+}
+
+}  // namespace
+
+TEST(the_live_plan_spans_a_second_and_a_quarter_at_the_nominal_rate) {
+  // Window 7 at 30 fps: 4 frames held, 37.5 - 3 -> 35 beyond.
+  CHECK(span_at(1.0 / 30, 1.0 / 30, 7) == 4 + 35);
+  // A burst stamped a microsecond apart, or a stream at 15 fps stamped as
+  // such: the nominal rate decides.
+  CHECK(span_at(1.0 / 30, 1e-6, 7) == 4 + 35);
+  CHECK(span_at(1.0 / 15, 1.0 / 15, 7) == 4 + 16);  // 18.75 - 3
+  // Without a nominal rate the timestamps', bounded at 240 fps.
+  CHECK(span_at(0, 1.0 / 30, 7) == 4 + 35);
+  CHECK(span_at(0, 1e-6, 7) == 4 + 297);  // 300 - 3
+  // A look-ahead of 1.25 s or more plans over what it holds alone.
+  CHECK(span_at(1.0 / 30, 1.0 / 30, 121) == 61);
+  // Draining, the plan ends where the stream does.
+  std::vector<size_t> drained;
+  span_at(1.0 / 30, 1.0 / 30, 7, &drained);
+  CHECK(drained == std::vector<size_t>({3, 2, 1}));
+}
+
 TEST_MAIN()

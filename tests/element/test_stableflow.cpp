@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "stableflow/border.h"
+#include "stableflow/path_planner.h"
 #include "stableflow/shake.h"
 #include "stableflow/synthetic_scene.h"
 #include "stableflow/warper.h"
@@ -844,10 +845,11 @@ uncovered_pixels (GstBuffer * out, const cv::Size & size)
   return points;
 }
 
-/* `ceiling`: the zoom border=fill stops at under `settings`. */
+/* `ceiling`: the zoom border=fill stops at under `settings`; `above`: a
+ * zoom the test's shake must take it past (its ceiling is not a lower one). */
 static void
 check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format,
-    const gchar * settings, double ceiling)
+    const gchar * settings, double ceiling, double above)
 {
   /* Shake of 8 px RMS and 1.5 degrees: more than a zoom of 1.11 covers. */
   GstVideoInfo info = video_info (format, 320, 180);
@@ -863,9 +865,11 @@ check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format,
   std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
   fail_unless_equals_int (out.size (), 90);
   guint filled_frames = 0;
+  double largest = 0.0;
   cv::Mat previous = luma_of (out[0], &info);
   for (guint i = 1; i < out.size (); ++i) {
     const cv::Mat luma = luma_of (out[i], &info);
+    largest = std::max (largest, figure (out[i], "zoom"));
     fail_unless (figure (out[i], "zoom") <= ceiling + 1e-9,
         "frame %u: zoom %.4f", i, figure (out[i], "zoom"));
     const std::vector < cv::Point > holes = uncovered_pixels (out[i],
@@ -884,6 +888,7 @@ check_fills_what_the_zoom_leaves_uncovered (GstVideoFormat format,
       (guint) out.size ());
   fail_unless (filled_frames > 5, "the test's shake uncovers too little: %u "
       "frames", filled_frames);
+  fail_unless (largest > above, "the zoom stayed at %.4f", largest);
   unref_all (out);
   gst_harness_teardown (h);
 }
@@ -893,19 +898,21 @@ GST_START_TEST (test_the_default_fills_what_the_zoom_leaves_uncovered)
   /* The harness is live: the default is the plan, which looks beyond the
    * frames it holds and stops its zoom at 1.11; the physics at 1.075. */
   check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_GRAY8, "",
-      stableflow::kPredictedFillZoomCeiling);
+      stableflow::kPredictedFillZoomCeiling, stableflow::kFillZoomCeiling);
   check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420, "",
-      stableflow::kPredictedFillZoomCeiling);
+      stableflow::kPredictedFillZoomCeiling, stableflow::kFillZoomCeiling);
   check_fills_what_the_zoom_leaves_uncovered (GST_VIDEO_FORMAT_I420,
-      "smoother=physics", stableflow::kFillZoomCeiling);
+      "smoother=physics", stableflow::kFillZoomCeiling, 1.05);
 }
 
 GST_END_TEST;
 
-GST_START_TEST (test_the_zoom_covers_every_correction)
+/* `ceiling`: the largest zoom border=zoom may use under `settings`. */
+static void
+check_zoom_covers_every_correction (const gchar * settings, double ceiling)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_I420, 320, 180);
-  GstHarness *h = harness_for (&info, "border=zoom");
+  GstHarness *h = harness_for (&info, settings);
   Pictures p;
   for (guint i = 0; i < 60; ++i) {
     stableflow::Similarity camera = shake_at (i);
@@ -915,10 +922,6 @@ GST_START_TEST (test_the_zoom_covers_every_correction)
     p.push_back (view);
   }
   std::vector < GstBuffer * >out = stabilize_pictures (h, &info, p);
-  const stableflow::CorrectionLimits limits =
-      stableflow::correction_limits (320, 180, 0.05, 2.0,
-      stableflow::MotionModel::kRigid);
-  const double ceiling = stableflow::crop_zoom (limits, 320, 180);
   /* The first frame may start at any zoom: nothing was shown before it. */
   double previous = figure (out[0], "zoom"), largest = 1.0;
   for (guint i = 0; i < out.size (); ++i) {
@@ -940,6 +943,19 @@ GST_START_TEST (test_the_zoom_covers_every_correction)
   fail_unless (largest > 1.01, "the test's shake asks for no zoom");
   unref_all (out);
   gst_harness_teardown (h);
+}
+
+GST_START_TEST (test_the_zoom_covers_every_correction)
+{
+  /* The physics: the fixed crop of its bounds (max-shift 5%, 2 degrees). */
+  const stableflow::CorrectionLimits limits =
+      stableflow::correction_limits (320, 180, 0.05, 2.0,
+      stableflow::MotionModel::kRigid);
+  check_zoom_covers_every_correction ("smoother=physics border=zoom",
+      stableflow::crop_zoom (limits, 320, 180));
+  /* The plan (the default): the zoom of its crop, 0.2. */
+  check_zoom_covers_every_correction ("border=zoom",
+      stableflow::PathPlanner::crop_zoom (0.2));
 }
 
 GST_END_TEST;
@@ -1040,7 +1056,9 @@ GST_START_TEST (test_the_follower_keeps_up_with_a_pan)
   const Pictures pictures = shaken_pan (&info, 180);
   double lag[2], after[2];
   /* The follower is the physics' (the live default is the plan). */
-  const gchar *settings[2] = { "smoother=physics", "k-follow=0" };
+  const gchar *settings[2] = { "smoother=physics",
+    "smoother=physics k-follow=0"
+  };
   for (int run = 0; run < 2; ++run) {
     GstHarness *h = harness_for (&info, settings[run]);
     std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
@@ -1123,6 +1141,10 @@ GST_START_TEST (test_the_tripod_mode_holds_a_swaying_mast_still)
   fail_unless (range[0] > 6.0, "the physics moved %.2f px", range[0]);
   fail_unless (range[1] < 0.25 * range[0], "tripod=true moved %.2f px, "
       "the physics %.2f px", range[1], range[0]);
+  /* The live plan holds much of the sway (it comes back), the tripod more
+   * (measured: 4.33 px against 0.82). */
+  fail_unless (range[1] < 0.5 * range_default, "tripod=true moved %.2f px, "
+      "the live default %.2f px", range[1], range_default);
 }
 
 GST_END_TEST;
