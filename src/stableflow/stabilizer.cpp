@@ -124,8 +124,7 @@ std::optional<FrameResult> Stabilizer::pop(bool draining) {
   // The tripod mode is the physics' (one soft spring to rest): it holds
   // over the plan too.  Each smoother starts afresh when the other ran
   // the frame before, from where the output was.
-  const bool plan = settings_.smoother == Smoother::kPlan && !settings_.tripod;
-  if (plan) {
+  if (plans()) {
     camera_ = VirtualCamera();
     plan_frame(position, draining);
   } else {
@@ -329,8 +328,7 @@ void Stabilizer::trim_history() {
 double Stabilizer::zoom() const {
   switch (settings_.border) {
     case BorderMode::kCrop:
-      return settings_.smoother == Smoother::kPlan && !settings_.tripod
-                 ? PathPlanner::crop_zoom(settings_.crop)
+      return plans() ? PathPlanner::crop_zoom(settings_.crop)
                  : crop_zoom(limits(), width_, height_);
     case BorderMode::kZoom:
     case BorderMode::kFill:

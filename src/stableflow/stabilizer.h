@@ -140,6 +140,11 @@ class Stabilizer {
   // kPlan: plans frames_[position] and the frames after it in its scene,
   // sets its paths and correction, and leaves the plan in plan_.
   void plan_frame(size_t position, bool draining);
+  // The plan runs the frame: asked for, and not overruled by the tripod
+  // mode, which is the physics' (one soft spring to rest).
+  bool plans() const {
+    return settings_.smoother == Smoother::kPlan && !settings_.tripod;
+  }
   PlannerSettings planner_settings() const;
   // kPlan: how many frames beyond those held the plan takes the camera to
   // stay still for (see plan_horizon), at the nominal frame rate, or at
