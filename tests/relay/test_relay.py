@@ -97,13 +97,14 @@ class Camera:
     """A test camera process serving `paths`; killed, as a camera losing
     power, and started again on the same port."""
 
-    def __init__(self, paths, size="320x240"):
+    def __init__(self, paths, size="320x240", recorded=None):
         self.paths, self.size, self.port, self.proc = paths, size, 0, None
+        self.options = ["--recorded", recorded] if recorded else []
 
     def start(self):
         self.proc = subprocess.Popen(
-            [sys.executable, CAMERA, "--size", self.size, str(self.port)] +
-            self.paths,
+            [sys.executable, CAMERA, "--size", self.size] + self.options +
+            [str(self.port)] + self.paths,
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         ready, _, _ = select.select([self.proc.stdout], [], [], 20)
         line = self.proc.stdout.readline() if ready else ""
@@ -186,9 +187,11 @@ def rms_shift(frames):
 class Client:
     """rtspsrc over TCP, the picture's marker brightness and the sound
     kept with their timestamps (the client's running time, with rtpbin's
-    lip-sync from the server's RTCP reports)."""
+    lip-sync from the server's RTCP reports).  With decode=False it only
+    counts the pictures (no marker, no sound), at next to no CPU."""
 
-    def __init__(self, url):
+    def __init__(self, url, decode=True):
+        self.decode = decode
         self.lock = threading.Lock()
         self.frames, self.audio, self.errors = [], [], []
         self.pipeline = Gst.Pipeline.new("client")
@@ -213,7 +216,13 @@ class Client:
 
     def _on_pad(self, src, pad):
         media = pad.query_caps(None).get_structure(0).get_string("media")
-        if media == "video":
+        if not self.decode:
+            if media != "video":
+                return
+            tail = ("rtph264depay ! video/x-h264,alignment=au ! appsink "
+                    "name=sink emit-signals=true sync=false")
+            on_sample = self._on_picture
+        elif media == "video":
             tail = ("rtph264depay ! avdec_h264 ! videoconvert "
                     "! video/x-raw,format=GRAY8 ! appsink name=sink "
                     "emit-signals=true sync=false")
@@ -251,6 +260,13 @@ class Client:
         with self.lock:
             self.frames.append((self._running_time(sample), time.monotonic(),
                                 float(level)))
+        return Gst.FlowReturn.OK
+
+    def _on_picture(self, sink):
+        sample = sink.emit("pull-sample")
+        with self.lock:
+            self.frames.append((self._running_time(sample), time.monotonic(),
+                                float("nan")))
         return Gst.FlowReturn.OK
 
     def _on_sound(self, sink):
