@@ -113,6 +113,22 @@ class Measures(unittest.TestCase):
         shaky[:, 0] = 2 * np.sin(2 * np.pi * 8 * t / 30)
         self.assertAlmostEqual(sfeval.own_jitter(shaky, 30)[0], 2 / math.sqrt(2), delta=0.2)
 
+    def test_picture_jitter_is_the_rms_motion_of_the_pixels(self):
+        # The oracle: every pixel of a 320x240 frame moved by a shift and a
+        # turn about the centre, the RMS of the displacements taken directly.
+        w, h = 320, 240
+        ys, xs = np.mgrid[0:h, 0:w].astype(float)
+        px, py = xs - (w - 1) / 2, ys - (h - 1) / 2
+        for dx, dy, deg in ((3.0, 0.0, 0.0), (0.0, 0.0, 1.5), (2.0, 1.0, 0.7)):
+            a = math.radians(deg)
+            mx = dx + px * (math.cos(a) - 1) - py * math.sin(a)
+            my = dy + px * math.sin(a) + py * (math.cos(a) - 1)
+            rms = math.sqrt(np.mean(mx ** 2 + my ** 2))
+            # A small turn: its chord and arc differ by a part in 10^4.
+            self.assertAlmostEqual(
+                sfeval.picture_jitter(math.hypot(dx, dy), deg, w, h), rms,
+                delta=1e-3 * rms + 1e-9)
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
