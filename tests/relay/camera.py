@@ -44,7 +44,7 @@ def scene(seed, width, height, live, frames=-1):
     pay1's (left as `video.` and `sound.` for the caller to finish)."""
     x, y, side = (v * width // 320 for v in MARKER)
     # Recorded, the sources run as fast as the encoder and stop after
-    # `frames` (the ticks after as long).
+    # `frames` (the marker and the ticks last as long).
     live_src = "is-live=true" if live else "num-buffers=%d" % frames
     blink = "is-live=true" if live else "num-buffers=%d" % -(-frames // FPS)
     sound = ("is-live=true" if live else
