@@ -1,5 +1,6 @@
 core_sources = files(
   'stableflow/border.cpp',
+  'stableflow/corner_search.cpp',
   'stableflow/denoise.cpp',
   'stableflow/fast_warp.cpp',
   'stableflow/frame_clock.cpp',

@@ -18,8 +18,6 @@ const cv::Size kLkWindow(11, 11);
 // A cell's corners are topped up when fewer than this share of its part
 // of max_features remain.
 constexpr double kReplenishShare = 0.6;
-// goodFeaturesToTrack's default neighbourhood for the corner measure.
-constexpr int kCornerBlock = 3;
 // A cell whose best corner is under this share of the frame's best is
 // taken for flat and gets none.
 constexpr double kCellFloor = 0.002;
@@ -90,8 +88,8 @@ void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
   if (previous_corners_.size() >= kReplenishShare * wanted) return;
   mask_around_corners(gray.size());
   const int missing = wanted - static_cast<int>(previous_corners_.size());
-  cv::goodFeaturesToTrack(gray, fresh_, missing, settings_.quality,
-                          min_corner_distance(gray.size()), mask_);
+  search_.find(search_.measure(gray), mask_, missing, settings_.quality,
+               min_corner_distance(gray.size()), fresh_);
   previous_corners_.insert(previous_corners_.end(), fresh_.begin(),
                            fresh_.end());
 }
@@ -136,23 +134,24 @@ void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
 
   const double min_distance = min_corner_distance(gray.size());
   mask_around_corners(gray.size());
-  cv::cornerMinEigenVal(gray, eigen_, kCornerBlock);
+  // One measure for the frame, each cell's corners picked from its part.
+  const cv::Mat& measure = search_.measure(gray);
   double frame_best = 0;
-  cv::minMaxLoc(eigen_, nullptr, &frame_best);
+  cv::minMaxLoc(measure, nullptr, &frame_best);
   if (frame_best <= 0) return;
   for (int c = 0; c < grid.cells(); ++c) {
     if (!search[c]) continue;
     const int missing = per_cell - counts[c];
     const cv::Rect cell = grid.rect(c);
     double cell_best = 0;
-    cv::minMaxLoc(eigen_(cell), nullptr, &cell_best);
+    cv::minMaxLoc(measure(cell), nullptr, &cell_best);
     const double floor = kCellFloor * frame_best;
     fresh_.clear();
     if (cell_best >= floor) {
       const double quality =
           std::max(settings_.quality * cell_best, floor) / cell_best;
-      cv::goodFeaturesToTrack(gray(cell), fresh_, missing, quality,
-                              min_distance, mask_(cell), kCornerBlock);
+      search_.find(measure(cell), mask_(cell), missing, quality,
+                   min_distance, fresh_);
     }
     for (cv::Point2f p : fresh_)
       previous_corners_.push_back(p + cv::Point2f(cell.x, cell.y));

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "corner_search.h"
 #include "types.h"
 
 namespace stableflow {
@@ -35,7 +36,7 @@ class MotionEstimator {
 };
 
 struct LkEstimatorSettings {
-  int max_features = 200;     // corners asked of goodFeaturesToTrack
+  int max_features = 200;     // corners kept, at most
   double quality = 0.01;      // corner quality relative to the best corner
   int min_inliers = 10;       // fewer RANSAC inliers: motion unknown
   double fb_max_error = 1.0;  // forward-backward disagreement allowed, px
@@ -73,14 +74,15 @@ class LkMotionEstimator final : public MotionEstimator {
   // once and serves two trackings (forward from it, backward into it).
   std::vector<cv::Mat> previous_pyramid_, current_pyramid_;
   // Corners of the previous frame: the inliers tracked into it, topped up
-  // by goodFeaturesToTrack when they thin out.
+  // by a corner search (goodFeaturesToTrack's) when they thin out.
   std::vector<cv::Point2f> previous_corners_;
   // Scratch kept between calls so that steady state allocates nothing.
   std::vector<cv::Point2f> tracked_, back_tracked_;
   std::vector<unsigned char> status_, back_status_;
   std::vector<float> errors_;
   std::vector<cv::Point2f> from_, to_, fresh_;
-  cv::Mat mask_, eigen_;
+  cv::Mat mask_;
+  CornerSearch search_;
   // The camera's recent motion, smoothed: what fit_motion expects of it.
   Similarity prediction_;
 };

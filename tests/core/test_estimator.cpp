@@ -2,7 +2,10 @@
 #include <cmath>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "check.h"
+#include "stableflow/corner_search.h"
 #include "stableflow/denoise.h"
 #include "stableflow/motion_estimator.h"
 #include "stableflow/noise.h"
@@ -319,6 +322,39 @@ TEST(a_denoiser_never_writes_into_a_previous_input) {
     denoise_analysis(second, out, d);
     CHECK(out.data != first_pixels.data());
     CHECK(cv::countNonZero(first != 7) == 0);
+  }
+}
+
+// The kept-buffer search must pick OpenCV's corners, in OpenCV's order: on
+// a texture, under a mask with holes, and on a picture of flat areas whose
+// measures tie; and on a rect of its measure as on a copy of that rect.
+TEST(corner_search_finds_the_corners_of_good_features_to_track) {
+  cv::Mat texture = make_texture(cv::Size(480, 270), 11), bars(270, 480, CV_8U);
+  for (int x = 0; x < bars.cols; ++x)
+    bars.col(x).setTo(cv::Scalar(40 * ((x / 60) % 5)));
+  cv::rectangle(bars, cv::Rect(100, 90, 200, 60), cv::Scalar(220), -1);
+  cv::Mat mask(270, 480, CV_8U, cv::Scalar(255));
+  cv::circle(mask, cv::Point(240, 135), 60, cv::Scalar(0), -1);
+  cv::circle(mask, cv::Point(60, 200), 30, cv::Scalar(0), -1);
+  CornerSearch search;
+  std::vector<cv::Point2f> ours, theirs;
+  for (const cv::Mat* image : {&texture, &bars}) {
+    const cv::Mat& measure = search.measure(*image);
+    search.find(measure, cv::Mat(), 150, 0.01, 6.75, ours);
+    cv::goodFeaturesToTrack(*image, theirs, 150, 0.01, 6.75);
+    CHECK(!ours.empty());
+    CHECK(ours == theirs);
+    search.find(measure, mask, 80, 0.01, 6.75, ours);
+    cv::goodFeaturesToTrack(*image, theirs, 80, 0.01, 6.75, mask);
+    CHECK(ours == theirs);
+    // A rect of the measure: the corners of the same values copied out,
+    // in the rect's own pixels.
+    const cv::Rect cell(120, 67, 120, 68);
+    search.find(measure(cell).clone(), mask(cell).clone(), 20, 0.05, 6.75,
+                theirs);
+    search.find(measure(cell), mask(cell), 20, 0.05, 6.75, ours);
+    CHECK(!ours.empty());
+    CHECK(ours == theirs);
   }
 }
 
