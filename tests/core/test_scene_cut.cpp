@@ -6,6 +6,8 @@
 #include <functional>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "check.h"
 #include "stableflow/border.h"
 #include "stableflow/scene_cut.h"
@@ -124,6 +126,31 @@ TEST(noise_after_a_scene_is_a_cut_and_noise_after_noise_is_not) {
   CHECK(d.update(noise, false));
   cv::RNG(2).fill(noise, cv::RNG::UNIFORM, 0, 256);
   CHECK(!d.update(noise, false));
+}
+
+// The detector's own count against OpenCV's calcHist over the same 32 bins
+// of [0, 256), on pictures with even areas (bars), texture, noise, an odd
+// width and a part of a larger image (rows not contiguous).
+TEST(the_histogram_is_calc_hists_over_32_bins) {
+  cv::Mat bars(kFrame, CV_8U);
+  for (int x = 0; x < bars.cols; ++x) bars.col(x).setTo(cv::Scalar((x / 40) * 37 % 256));
+  cv::Mat noise(cv::Size(321, 17), CV_8U);
+  cv::RNG(3).fill(noise, cv::RNG::UNIFORM, 0, 256);
+  const cv::Mat texture = view(scene_a(), {});
+  const cv::Mat part = texture(cv::Rect(3, 5, 157, 101));
+  for (const cv::Mat* m : std::vector<const cv::Mat*>{&bars, &noise, &texture, &part}) {
+    cv::Mat ours, theirs;
+    normalised_histogram(*m, ours);
+    const int channels[] = {0};
+    const int bins[] = {32};
+    const float range[] = {0, 256};
+    const float* ranges[] = {range};
+    cv::calcHist(m, 1, channels, cv::Mat(), theirs, 1, bins, ranges);
+    theirs /= static_cast<double>(m->total());
+    CHECK(ours.rows == 32 && ours.cols == 1 && ours.type() == CV_32F);
+    CHECK(cv::norm(ours, theirs, cv::NORM_INF) < 1e-6);
+    CHECK(std::fabs(cv::sum(ours)[0] - 1.0) < 1e-5);
+  }
 }
 
 TEST(scene_span_stops_at_cuts) {
