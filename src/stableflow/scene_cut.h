@@ -35,9 +35,9 @@ class SceneCutDetector {
   cv::Mat histogram_;
 };
 
-// The 32-bin gray-level histogram of an 8-bit one-channel image (bins of 8 levels, as
-// cv::calcHist's over [0, 256)), as fractions of its pixels: a 32 x 1 float
-// matrix.  What the detector compares; exposed for tests.
+// The 32-bin gray-level histogram of an 8-bit one-channel image (bins of 8
+// levels, as cv::calcHist's over [0, 256)), as fractions of its pixels: a
+// 32 x 1 float matrix.  What the detector compares; exposed for tests.
 void normalised_histogram(const cv::Mat& gray, cv::Mat& histogram);
 
 // The span [first, end) of entries 0 .. count - 1 that lies in the same
