@@ -129,6 +129,32 @@ class Measures(unittest.TestCase):
                 sfeval.picture_jitter(math.hypot(dx, dy), deg, w, h), rms,
                 delta=1e-3 * rms + 1e-9)
 
+    def test_filled_share_is_the_area_no_input_pixel_reaches(self):
+        # The oracle: a mask of ones warped with the output frame, the share
+        # of the output it leaves at zero farther than the measure's
+        # tolerance (1 px) from any pixel it reaches, by a distance
+        # transform; the measure sees only the two frames' registration.
+        w, h = 320, 240
+        a = shifted(self.scene, 0, 0)
+        c = ((w - 1) / 2, (h - 1) / 2)
+        for dx, dy, deg, zoom in ((24.0, 0.0, 0.0, 1.0), (10.0, -8.0, 3.0, 1.0),
+                                  (6.0, 4.0, 1.0, 1.15)):
+            m = cv2.getRotationMatrix2D(c, deg, zoom)
+            m[:, 2] += (dx, dy)
+            b = cv2.warpAffine(a, m, (w, h), borderMode=cv2.BORDER_CONSTANT)
+            ones = np.ones((h, w), np.uint8)
+            reached = cv2.warpAffine(ones, m, (w, h), flags=cv2.INTER_NEAREST,
+                                     borderMode=cv2.BORDER_CONSTANT)
+            distance = cv2.distanceTransform((reached == 0).astype(np.uint8),
+                                             cv2.DIST_L2, 5)
+            truth = float(np.mean(distance > 1.0))
+            reg = sfeval.Registrar((w, h))
+            found = reg.register("a", a, "b", b, full_affine=True)
+            self.assertIsNotNone(found)
+            share = sfeval.outside_share(found, (w, h), (w, h))
+            self.assertAlmostEqual(share, truth, delta=0.004,
+                                   msg=f"shift {dx},{dy} turn {deg} zoom {zoom}")
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
