@@ -1,4 +1,5 @@
 core_sources = files(
+  'stableflow/area_resize.cpp',
   'stableflow/border.cpp',
   'stableflow/corner_search.cpp',
   'stableflow/denoise.cpp',

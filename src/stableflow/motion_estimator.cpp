@@ -430,9 +430,10 @@ namespace {
 // at least `width` wide, and cover the last factor, under 2, bilinearly,
 // which aliases fine detail a little: measured, the same jitter on the
 // generated and real clips, at a tenth of INTER_AREA's cost there. A frame
-// under twice `width`, with no halving, takes INTER_AREA (under 1 ms at
-// 640 wide): bilinear straight from the frame lost most of the corners of
-// hard-edged scenes (a pinwheel at 640x360 kept 25-40 of over 100).
+// under twice `width`, with no halving, takes area averaging (AreaShrinker
+// for one channel, INTER_AREA for packed colour): bilinear straight from
+// the frame lost most of the corners of hard-edged scenes (a pinwheel at
+// 640x360 kept 25-40 of over 100).
 const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
                                AnalysisScratch& scratch) {
   const cv::Mat* source = &plane;
@@ -452,9 +453,13 @@ const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
   const double rest = static_cast<double>(source->cols) / width;
   const int height =
       std::max(1, static_cast<int>(std::lround(source->rows / rest)));
+  const cv::Size size(width, height);
+  if (source == &plane && AreaShrinker::handles(plane, size)) {
+    scratch.area.shrink(plane, scratch.resized, size);
+    return scratch.resized;
+  }
   const int interpolation = source == &plane ? cv::INTER_AREA : cv::INTER_LINEAR;
-  cv::resize(*source, scratch.resized, cv::Size(width, height), 0, 0,
-             interpolation);
+  cv::resize(*source, scratch.resized, size, 0, 0, interpolation);
   return scratch.resized;
 }
 

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "area_resize.h"
 #include "corner_search.h"
 #include "types.h"
 
@@ -119,6 +120,7 @@ struct AnalysisScratch {
   // each frame once there are three levels (3840 wide and up).
   cv::Mat halves[8];
   cv::Mat resized;
+  AreaShrinker area;  // a frame under twice the analysis width, one channel
 };
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,
                            int analysis_width, AnalysisScratch& scratch,

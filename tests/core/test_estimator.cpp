@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "check.h"
+#include "stableflow/area_resize.h"
 #include "stableflow/corner_search.h"
 #include "stableflow/denoise.h"
 #include "stableflow/motion_estimator.h"
@@ -252,6 +253,53 @@ TEST(analysis_image_keeps_the_frame_geometry) {
     CHECK_NEAR(e.motion.dx * factor, b.dx, 0.1 * factor);
     CHECK_NEAR(e.motion.dy * factor, b.dy, 0.1 * factor);
   }
+}
+
+// The oracle is OpenCV's INTER_AREA itself: the same footprint averages,
+// so every pixel within one level of it and no bias, on noise, a texture
+// and hard edges (a checkerboard whose squares do not fall on the grid).
+TEST(area_shrinker_averages_as_inter_area) {
+  cv::RNG rng(5);
+  AreaShrinker shrinker;
+  const std::pair<cv::Size, cv::Size> cases[] = {
+      {{640, 360}, {480, 270}}, {{634, 360}, {480, 272}},
+      {{498, 298}, {480, 287}}, {{959, 539}, {480, 270}},
+      {{720, 576}, {480, 384}}, {{481, 271}, {480, 270}},
+      {{100, 60}, {99, 59}},    {{480, 270}, {480, 270}}};
+  for (const auto& [from, to] : cases) {
+    cv::Mat noise(from, CV_8UC1), board(from, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    for (int y = 0; y < from.height; ++y)
+      for (int x = 0; x < from.width; ++x)
+        board.at<uchar>(y, x) = ((x / 7 + y / 5) % 2) ? 250 : 5;
+    const cv::Mat texture = make_texture(from, 3);
+    for (const cv::Mat& src : {noise, board, texture}) {
+      CHECK(AreaShrinker::handles(src, to));
+      cv::Mat ours, theirs, diff;
+      shrinker.shrink(src, ours, to);
+      cv::resize(src, theirs, to, 0, 0, cv::INTER_AREA);
+      CHECK(ours.size() == to && ours.type() == CV_8UC1);
+      cv::absdiff(ours, theirs, diff);
+      double worst = 0;
+      cv::minMaxLoc(diff, nullptr, &worst);
+      CHECK(worst <= 1.0);
+      cv::Mat signed_diff;
+      cv::subtract(ours, theirs, signed_diff, cv::noArray(), CV_32F);
+      CHECK_NEAR(cv::mean(signed_diff)[0], 0.0, 0.02);
+    }
+  }
+  // Not for colour, nor for a factor of 2 or more (the halvings' case).
+  CHECK(!AreaShrinker::handles(cv::Mat(360, 640, CV_8UC3), {480, 270}));
+  CHECK(!AreaShrinker::handles(cv::Mat(360, 960, CV_8UC1), {480, 180}));
+  CHECK(!AreaShrinker::handles(cv::Mat(270, 480, CV_8UC1), {481, 270}));
+  CHECK(!AreaShrinker::handles(cv::Mat(2, 480, CV_8UC1), {479, 2}));
+  // The smallest it takes, read to its last pixel.
+  cv::Mat three(3, 5, CV_8UC1), ours, theirs;
+  rng.fill(three, cv::RNG::UNIFORM, 0, 256);
+  CHECK(AreaShrinker::handles(three, {4, 2}));
+  shrinker.shrink(three, ours, {4, 2});
+  cv::resize(three, theirs, {4, 2}, 0, 0, cv::INTER_AREA);
+  CHECK(cv::norm(ours, theirs, cv::NORM_INF) <= 1.0);
 }
 
 TEST(median_denoising_recovers_motion_under_salt_and_pepper) {
