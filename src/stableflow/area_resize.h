@@ -1,9 +1,9 @@
 // Area averaging of a one-channel 8-bit image by a factor between 1 and 2.
 //
-// OpenCV's INTER_AREA runs a general, unvectorised kernel at any ratio but
-// an exact halving: 640 to 480 pixels wide costs about 0.7 ms a frame,
-// over a quarter of the motion estimate at that size (docs/benchmarks.md).
-// At such a factor each output pixel covers at most three source pixels a
+// OpenCV's INTER_AREA runs a general kernel at any ratio but an exact
+// halving; this one, made for factors under 2, takes 0.13-0.33 ms a frame
+// off a 2.6 ms motion estimate at 640x360 (docs/benchmarks.md). At such a
+// factor each output pixel covers at most three source pixels a
 // side, so the weights are a small table made once per size, and the two
 // passes are short fixed-point sums, the vertical one over whole rows.
 #pragma once
