@@ -463,6 +463,18 @@ const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
   return scratch.resized;
 }
 
+void to_gray(const cv::Mat& source, PixelOrder order, cv::Mat& gray) {
+  switch (order) {
+    case PixelOrder::kGray:
+      gray = source;  // a header only: the estimator copies what it keeps
+      break;
+    case PixelOrder::kRGB: cv::cvtColor(source, gray, cv::COLOR_RGB2GRAY); break;
+    case PixelOrder::kBGR: cv::cvtColor(source, gray, cv::COLOR_BGR2GRAY); break;
+    case PixelOrder::kRGBA: cv::cvtColor(source, gray, cv::COLOR_RGBA2GRAY); break;
+    case PixelOrder::kBGRA: cv::cvtColor(source, gray, cv::COLOR_BGRA2GRAY); break;
+  }
+}
+
 }  // namespace
 
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,
@@ -470,6 +482,16 @@ double make_analysis_image(const cv::Mat& plane, PixelOrder order,
                            cv::Mat& gray) {
   double factor = 1.0;
   const cv::Mat* source = &plane;
+  if (order != PixelOrder::kGray && analysis_width > 0 &&
+      plane.cols > analysis_width && plane.cols < 2 * analysis_width) {
+    // Packed colour with no halving to come: gray first, so that the one
+    // area step runs on one channel (AreaShrinker) instead of OpenCV's
+    // general kernel on three or four (2 ms a frame more at 640x360).
+    to_gray(plane, order, scratch.gray);
+    factor = static_cast<double>(plane.cols) / analysis_width;
+    gray = shrink_to_width(scratch.gray, analysis_width, scratch);
+    return factor;
+  }
   if (analysis_width > 0 && plane.cols > analysis_width) {
     // The horizontal factor stands for both: rounding the height (and any
     // odd column or row dropped) moves a point by under one analysis pixel
@@ -477,15 +499,7 @@ double make_analysis_image(const cv::Mat& plane, PixelOrder order,
     factor = static_cast<double>(plane.cols) / analysis_width;
     source = &shrink_to_width(plane, analysis_width, scratch);
   }
-  switch (order) {
-    case PixelOrder::kGray:
-      gray = *source;  // a header only: the estimator copies what it keeps
-      break;
-    case PixelOrder::kRGB: cv::cvtColor(*source, gray, cv::COLOR_RGB2GRAY); break;
-    case PixelOrder::kBGR: cv::cvtColor(*source, gray, cv::COLOR_BGR2GRAY); break;
-    case PixelOrder::kRGBA: cv::cvtColor(*source, gray, cv::COLOR_RGBA2GRAY); break;
-    case PixelOrder::kBGRA: cv::cvtColor(*source, gray, cv::COLOR_BGRA2GRAY); break;
-  }
+  to_gray(*source, order, gray);
   return factor;
 }
 

@@ -121,6 +121,7 @@ struct AnalysisScratch {
   cv::Mat halves[8];
   cv::Mat resized;
   AreaShrinker area;  // a frame under twice the analysis width, one channel
+  cv::Mat gray;       // such a frame in packed colour, made gray first
 };
 double make_analysis_image(const cv::Mat& plane, PixelOrder order,
                            int analysis_width, AnalysisScratch& scratch,

@@ -227,6 +227,33 @@ TEST(analysis_image_is_downscaled_and_gray) {
   CHECK(gray.cols == 120);
 }
 
+// A colour frame under twice the analysis width is made gray first and then
+// shrunk; the oracle is OpenCV's conversion followed by INTER_AREA, and the
+// gray image of a frame must not depend on how its channels are packed.
+TEST(a_small_colour_frame_gives_the_gray_analysis_image) {
+  const cv::Mat texture = make_texture(cv::Size(640, 360), 9);
+  cv::Mat bgr;
+  cv::Mat channels[] = {texture, 255 - texture, texture / 2 + 60};
+  cv::merge(channels, 3, bgr);
+  cv::Mat expected_gray, expected;
+  cv::cvtColor(bgr, expected_gray, cv::COLOR_BGR2GRAY);
+  cv::resize(expected_gray, expected, cv::Size(480, 270), 0, 0, cv::INTER_AREA);
+  const std::pair<PixelOrder, int> packings[] = {
+      {PixelOrder::kBGR, -1}, {PixelOrder::kRGB, cv::COLOR_BGR2RGB},
+      {PixelOrder::kBGRA, cv::COLOR_BGR2BGRA}, {PixelOrder::kRGBA, cv::COLOR_BGR2RGBA}};
+  for (const auto& [order, conversion] : packings) {
+    cv::Mat frame, gray;  // not a header of bgr: a conversion would write into it
+    if (conversion >= 0) cv::cvtColor(bgr, frame, conversion);
+    else frame = bgr;
+    AnalysisScratch scratch;
+    const double f = make_analysis_image(frame, order, 480, scratch, gray);
+    CHECK_NEAR(f, 640.0 / 480.0, 1e-12);
+    CHECK(gray.size() == expected.size() && gray.type() == CV_8UC1);
+    if (gray.size() == expected.size())
+      CHECK(cv::norm(gray, expected, cv::NORM_INF) <= 1.0);
+  }
+}
+
 // The analysis image is made by halvings and a last bilinear step; whatever
 // the frame size (odd ones drop a column or row), a shift measured on it and
 // scaled by the returned factor must be the shift in frame pixels: within a
