@@ -112,7 +112,9 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
 
 // Turns one plane of a frame into the gray analysis image: downscaled to at
 // most analysis_width pixels wide (never upscaled), then converted to gray
-// if it has colour.  Returns the factor from analysis pixels to frame pixels.
+// if it has colour (a colour frame under twice that width the other way
+// round, so that its one area step runs on one channel).  Returns the
+// factor from analysis pixels to frame pixels.
 // The scratch images are kept by the caller so that no frame allocates.
 enum class PixelOrder { kGray, kRGB, kBGR, kRGBA, kBGRA };
 struct AnalysisScratch {
