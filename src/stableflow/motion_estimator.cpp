@@ -486,7 +486,7 @@ double make_analysis_image(const cv::Mat& plane, PixelOrder order,
       plane.cols > analysis_width && plane.cols < 2 * analysis_width) {
     // Packed colour with no halving to come: gray first, so that the one
     // area step runs on one channel (AreaShrinker) instead of OpenCV's
-    // general kernel on three or four (2 ms a frame more at 640x360).
+    // general kernel on three or four (1.2-2 ms a frame more at 640x360).
     to_gray(plane, order, scratch.gray);
     factor = static_cast<double>(plane.cols) / analysis_width;
     gray = shrink_to_width(scratch.gray, analysis_width, scratch);
