@@ -431,9 +431,9 @@ namespace {
 // which aliases fine detail a little: measured, the same jitter on the
 // generated and real clips, at a tenth of INTER_AREA's cost there. A frame
 // under twice `width`, with no halving, takes area averaging (AreaShrinker
-// for one channel, INTER_AREA for packed colour): bilinear straight from
-// the frame lost most of the corners of hard-edged scenes (a pinwheel at
-// 640x360 kept 25-40 of over 100).
+// on one channel; make_analysis_image makes packed colour gray first there):
+// bilinear straight from the frame lost most of the corners of hard-edged
+// scenes (a pinwheel at 640x360 kept 25-40 of over 100).
 const cv::Mat& shrink_to_width(const cv::Mat& plane, int width,
                                AnalysisScratch& scratch) {
   const cv::Mat* source = &plane;
@@ -482,24 +482,25 @@ double make_analysis_image(const cv::Mat& plane, PixelOrder order,
                            cv::Mat& gray) {
   double factor = 1.0;
   const cv::Mat* source = &plane;
-  if (order != PixelOrder::kGray && analysis_width > 0 &&
-      plane.cols > analysis_width && plane.cols < 2 * analysis_width) {
-    // Packed colour with no halving to come: gray first, so that the one
-    // area step runs on one channel (AreaShrinker) instead of OpenCV's
-    // general kernel on three or four (1.2-2 ms a frame more at 640x360).
+  const bool shrinks = analysis_width > 0 && plane.cols > analysis_width;
+  // Gray after the downscale, so that the conversion touches few pixels;
+  // but packed colour with no halving to come goes gray first, so that its
+  // one area step runs on one channel (AreaShrinker) instead of OpenCV's
+  // general kernel on three or four (1.2-2 ms a frame more at 640x360).
+  const bool gray_first =
+      shrinks && order != PixelOrder::kGray && plane.cols < 2 * analysis_width;
+  if (gray_first) {
     to_gray(plane, order, scratch.gray);
-    factor = static_cast<double>(plane.cols) / analysis_width;
-    gray = shrink_to_width(scratch.gray, analysis_width, scratch);
-    return factor;
+    source = &scratch.gray;
   }
-  if (analysis_width > 0 && plane.cols > analysis_width) {
+  if (shrinks) {
     // The horizontal factor stands for both: rounding the height (and any
     // odd column or row dropped) moves a point by under one analysis pixel
     // across the whole frame.
     factor = static_cast<double>(plane.cols) / analysis_width;
-    source = &shrink_to_width(plane, analysis_width, scratch);
+    source = &shrink_to_width(*source, analysis_width, scratch);
   }
-  to_gray(*source, order, gray);
+  to_gray(*source, gray_first ? PixelOrder::kGray : order, gray);
   return factor;
 }
 
