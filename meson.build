@@ -10,6 +10,7 @@ project('stableflow', 'c', 'cpp',
   ])
 
 opencv_dep = dependency('opencv4', version : '>= 4.5')
+eigen_dep = dependency('eigen3', version : '>= 3.3')
 gst_req = '>= 1.20'
 gst_dep = dependency('gstreamer-1.0', version : gst_req)
 gst_base_dep = dependency('gstreamer-base-1.0', version : gst_req)

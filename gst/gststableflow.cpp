@@ -1470,7 +1470,9 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           DEFAULT_MAX_SHIFT, playing));
   g_object_class_install_property (gobject_class, PROP_MAX_ANGLE,
       g_param_spec_double ("max-angle", "Maximum angle",
-          "Largest rotation correction, in degrees", 0.0, 45.0,
+          "Largest rotation correction, in degrees; -1: the smoother's own "
+          "(2 for the physics; for the plan, what its crop window allows)",
+          -1.0, 45.0,
           DEFAULT_MAX_ANGLE, playing));
   g_object_class_install_property (gobject_class, PROP_ANALYSIS_WIDTH,
       g_param_spec_int ("analysis-width", "Analysis width",

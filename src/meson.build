@@ -9,6 +9,7 @@ core_sources = files(
   'stableflow/motion_estimator.cpp',
   'stableflow/noise.cpp',
   'stableflow/path_planner.cpp',
+  'stableflow/quadratic_program.cpp',
   'stableflow/scene_cut.cpp',
   'stableflow/shake.cpp',
   'stableflow/spring_damper.cpp',
@@ -19,12 +20,12 @@ core_sources = files(
   'stableflow/warper.cpp',
 )
 
-# The algorithm core: OpenCV only, no GStreamer types.
+# The algorithm core: OpenCV and Eigen, no GStreamer types.
 stableflow_core = static_library('stableflow-core', core_sources,
-  dependencies : opencv_dep,
+  dependencies : [opencv_dep, eigen_dep],
   pic : true)
 
 stableflow_core_dep = declare_dependency(
   link_with : stableflow_core,
   include_directories : include_directories('.'),
-  dependencies : opencv_dep)
+  dependencies : [opencv_dep, eigen_dep])

@@ -12,7 +12,7 @@ packages=(
   libgstrtspserver-1.0-dev gstreamer1.0-rtsp
   python3-gi gir1.2-gstreamer-1.0 gir1.2-gst-plugins-base-1.0 gstreamer1.0-x
   gir1.2-gst-rtsp-server-1.0
-  libopencv-dev opencv-doc
+  libopencv-dev opencv-doc libeigen3-dev coinor-libclp-dev
   python3-numpy python3-opencv python3-matplotlib ffmpeg time
   valgrind
 )

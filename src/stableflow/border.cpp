@@ -36,7 +36,9 @@ CorrectionLimits correction_limits(int width, int height, double max_shift,
   }
   l.angle = model == MotionModel::kTranslation
                 ? 0.0
-                : max_angle_degrees * kPi / 180.0;
+                : (max_angle_degrees < 0.0 ? kPhysicsMaxAngle
+                                           : max_angle_degrees) *
+                      kPi / 180.0;
   l.log_scale = model == MotionModel::kSimilarity
                     ? std::log1p(std::min(l.shift_x / width, 0.2))
                     : 0.0;

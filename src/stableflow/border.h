@@ -14,8 +14,11 @@ struct CorrectionLimits {
   double log_scale = 0.0;  // natural log
 };
 
+// The physics' bound on the turn when none is given.
+constexpr double kPhysicsMaxAngle = 2.0;  // degrees
+
 // max_shift below 1 is a fraction of the frame's width (x) and height (y);
-// 1 and above is in pixels.  The scale correction (similarity model only) is
+// 1 and above is in pixels; max_angle_degrees below 0 is kPhysicsMaxAngle.  The scale correction (similarity model only) is
 // allowed as much as the horizontal shift fraction.
 CorrectionLimits correction_limits(int width, int height, double max_shift,
                                    double max_angle_degrees,

@@ -8,46 +8,23 @@ namespace stableflow {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kBand = 3;  // entries a row keeps: the diagonal and two below
 
 // The second-difference stencil over three consecutive frames.
 constexpr double kStencil[3] = {1.0, -2.0, 1.0};
 
-// Cholesky factor of a symmetric positive definite band matrix of half
-// bandwidth 2, in place: band[i * 3 + k] = A(i, i - k) becomes L(i, i - k).
-bool band_cholesky(std::vector<double>& band, size_t n) {
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t k = std::min<size_t>(2, i); k >= 1; --k) {
-      const size_t j = i - k;
-      double s = band[i * kBand + k];
-      // sum over m < j of L(i, m) L(j, m), within both rows' bands.
-      for (size_t m = (i >= 2 ? i - 2 : 0); m < j; ++m)
-        s -= band[i * kBand + (i - m)] * band[j * kBand + (j - m)];
-      band[i * kBand + k] = s / band[j * kBand];
-    }
-    double d = band[i * kBand];
-    for (size_t k = 1; k <= std::min<size_t>(2, i); ++k)
-      d -= band[i * kBand + k] * band[i * kBand + k];
-    if (!(d > 0.0)) return false;
-    band[i * kBand] = std::sqrt(d);
-  }
-  return true;
-}
+// The share of the crop margin kept back from the linearised corner rows,
+// for what the first-order turn leaves out.
+constexpr double kCornerSafety = 0.01;
+// A corner this far outside (px) after a pass asks for another.
+constexpr double kOverflowTolerance = 0.05;
 
-// Solves L L^T x = b in place on `x` (holding b).
-void band_solve(const std::vector<double>& chol, size_t n,
-                std::vector<double>& x) {
-  for (size_t i = 0; i < n; ++i) {
-    double s = x[i];
-    for (size_t k = 1; k <= std::min<size_t>(2, i); ++k)
-      s -= chol[i * kBand + k] * x[i - k];
-    x[i] = s / chol[i * kBand];
-  }
-  for (size_t i = n; i-- > 0;) {
-    double s = x[i];
-    for (size_t k = 1; k <= 2 && i + k < n; ++k)
-      s -= chol[(i + k) * kBand + k] * x[i + k];
-    x[i] = s / chol[i * kBand];
+enum Axis { kX = 0, kY = 1, kTurn = 2, kAxes = 3 };
+
+double Similarity::*axis_member(int axis) {
+  switch (axis) {
+    case kX: return &Similarity::dx;
+    case kY: return &Similarity::dy;
+    default: return &Similarity::angle;
   }
 }
 
@@ -61,172 +38,236 @@ double planner_alpha(double cutoff_hz, double rate_hz) {
   return 1.0 / (w * w * w * w);
 }
 
-void AxisPlanner::reset() { warm_state_.clear(); }
-
-void AxisPlanner::build(const Problem& p) {
-  const size_t n = p.count;
-  band_.assign(n * kBand, 0.0);
-  rhs_.assign(p.measured, p.measured + n);
-  for (size_t i = 0; i < n; ++i) band_[i * kBand] = 1.0;
+void add_axis_objective(const AxisObjective& a, int offset,
+                        std::vector<Eigen::Triplet<double>>& hessian,
+                        Eigen::VectorXd& linear) {
+  const long n = static_cast<long>(a.count);
+  for (long i = 0; i < n; ++i) {
+    hessian.emplace_back(offset + i, offset + i, a.weight);
+    linear[offset + i] += a.weight * a.measured[i];
+  }
   // Each second difference over extended frames e - 2, e - 1, e, where
   // e < past_count are the fixed past values.
-  const long past = p.past_count;
-  const long total = past + static_cast<long>(n);
-  for (long e = 2; e < total; ++e) {
+  const long past = a.past_count;
+  const double w = a.weight * a.alpha;
+  for (long e = 2; e < past + n; ++e) {
     double fixed = 0.0;  // the stencil's part on fixed values
     for (int t = 0; t < 3; ++t) {
       const long q = e - 2 + t;
-      if (q < past) fixed += kStencil[t] * p.past[2 - past + q];
+      if (q < past) fixed += kStencil[t] * a.past[2 - past + q];
     }
     for (int t = 0; t < 3; ++t) {
       const long qi = e - 2 + t - past;
       if (qi < 0) continue;
-      rhs_[qi] -= p.alpha * kStencil[t] * fixed;
-      for (int u = 0; u <= t; ++u) {
+      linear[offset + qi] -= w * kStencil[t] * fixed;
+      for (int u = 0; u < 3; ++u) {
         const long qj = e - 2 + u - past;
         if (qj < 0) continue;
-        band_[qi * kBand + (qi - qj)] += p.alpha * kStencil[t] * kStencil[u];
+        hessian.emplace_back(offset + qi, offset + qj,
+                             w * kStencil[t] * kStencil[u]);
       }
     }
   }
 }
 
-bool AxisPlanner::solve_free(const Problem& p,
-                             const std::vector<signed char>& state,
-                             std::vector<double>& x) {
-  const size_t n = p.count;
-  free_index_.clear();
-  for (size_t i = 0; i < n; ++i) {
-    if (state[i] > 0) x[i] = p.measured[i] + p.hi[i];
-    if (state[i] < 0) x[i] = p.measured[i] + p.lo[i];
-    if (state[i] == 0) free_index_.push_back(i);
+namespace {
+
+// Factors the Hessian of `axes` axes of `n` frames when it differs from the
+// one factored (it depends on the sizes and alpha only, so a stream's
+// frames share one factorization).
+template <typename Weights>
+bool factor_axes(QuadraticProgram& qp, size_t n, int past_count, double alpha,
+                 const Weights& weights, int axes,
+                 std::vector<Eigen::Triplet<double>>& triplets,
+                 size_t& factored_count, int& factored_past,
+                 double& factored_alpha) {
+  if (qp.has_hessian() && factored_count == n && factored_past == past_count &&
+      factored_alpha == alpha)
+    return true;
+  triplets.clear();
+  Eigen::VectorXd unused = Eigen::VectorXd::Zero(axes * n);
+  std::vector<double> zeros(n, 0.0);
+  for (int axis = 0; axis < axes; ++axis) {
+    AxisObjective o;
+    o.measured = zeros.data();
+    o.count = n;
+    o.past_count = past_count;
+    o.alpha = alpha;
+    o.weight = weights[axis];
+    add_axis_objective(o, static_cast<int>(axis * n), triplets, unused);
   }
-  const size_t m = free_index_.size();
-  chol_.assign(m * kBand, 0.0);
-  work_.assign(m, 0.0);
-  for (size_t a = 0; a < m; ++a) {
-    const size_t i = free_index_[a];
-    double r = rhs_[i];
-    for (size_t j = (i >= 2 ? i - 2 : 0); j <= std::min(i + 2, n - 1); ++j)
-      if (state[j] != 0) r -= band_entry(i, j) * x[j];
-    work_[a] = r;
-    for (size_t k = 0; k <= std::min<size_t>(2, a); ++k) {
-      const size_t j = free_index_[a - k];
-      if (i - j <= 2) chol_[a * kBand + k] = band_entry(i, j);
-    }
-  }
-  if (!band_cholesky(chol_, m)) return false;
-  band_solve(chol_, m, work_);
-  for (size_t a = 0; a < m; ++a) x[free_index_[a]] = work_[a];
-  return true;
+  Eigen::SparseMatrix<double> h(axes * n, axes * n);
+  h.setFromTriplets(triplets.begin(), triplets.end());
+  factored_count = n;
+  factored_past = past_count;
+  factored_alpha = alpha;
+  return qp.set_hessian(h);
 }
 
-bool AxisPlanner::active_set_steps(const Problem& p, int max_steps,
-                                   int& steps) {
-  const size_t n = p.count;
-  for (int step = 0; step < max_steps; ++step) {
-    ++steps;
-    if (!solve_free(p, state_, x_)) return false;
-    // Multipliers of the active bounds: b - A x there (positive pushes
-    // against an upper bound, negative against a lower one).
-    for (size_t i = 0; i < n; ++i) {
-      multiplier_[i] = 0.0;
-      if (state_[i] == 0) continue;
-      double ax = 0.0;
-      for (size_t j = (i >= 2 ? i - 2 : 0); j <= std::min(i + 2, n - 1); ++j)
-        ax += band_entry(i, j) * x_[j];
-      multiplier_[i] = rhs_[i] - ax;
-    }
-    previous_state_ = state_;
-    for (size_t i = 0; i < n; ++i) {
-      const double scale = band_[i * kBand];
-      const double hi = p.measured[i] + p.hi[i], lo = p.measured[i] + p.lo[i];
-      if (p.hi[i] - p.lo[i] <= 1e-12)
-        state_[i] = 1;  // no room: held at the bound
-      else if (multiplier_[i] + scale * (x_[i] - hi) > 0.0)
-        state_[i] = 1;
-      else if (multiplier_[i] + scale * (x_[i] - lo) < 0.0)
-        state_[i] = -1;
-      else
-        state_[i] = 0;
-    }
-    // The same active set twice: every condition of optimality holds.
-    if (state_ == previous_state_) return true;
+// The last solve's active rows, one frame on (frame j becomes j - 1).
+void shift_warm_start(const std::vector<int>& active, int rows_per_frame,
+                      size_t rows, std::vector<int>& warm) {
+  warm.clear();
+  for (int r : active) {
+    const int shifted = r - rows_per_frame;
+    if (shifted >= 0 && static_cast<size_t>(shifted) < rows)
+      warm.push_back(shifted);
   }
-  return false;
 }
+
+}  // namespace
 
 int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
   const size_t n = p.count;
   out.assign(n, 0.0);
   if (n == 0) return 0;
-  build(p);
-  multiplier_.assign(n, 0.0);
-  x_.assign(p.measured, p.measured + n);
-  // The warm start: last frame's active set, one frame on.  The method
-  // can cycle from a poor start; then it starts again from the plan
-  // without bounds, from which it is seen to converge in a few steps.
-  state_.assign(n, 0);
-  const bool warm = warm_state_.size() > 1;
-  for (size_t i = 0; i + 1 < warm_state_.size() && i < n; ++i)
-    state_[i] = warm_state_[i + 1];
-  int steps = 0;
-  bool solved = active_set_steps(p, warm ? kMaxSteps / 3 : kMaxSteps, steps);
-  if (!solved && warm) {
-    state_.assign(n, 0);
-    solved = active_set_steps(p, kMaxSteps, steps);
+  const double weights[1] = {1.0};
+  if (!factor_axes(qp_, n, p.past_count, p.alpha, weights, 1, triplets_,
+                   factored_count_, factored_past_, factored_alpha_)) {
+    out.assign(p.measured, p.measured + n);
+    return 0;
   }
-  // Not converged (never seen in the tests; a guard): the last iterate,
+  AxisObjective o;
+  o.measured = p.measured;
+  o.count = n;
+  o.past[0] = p.past[0];
+  o.past[1] = p.past[1];
+  o.past_count = p.past_count;
+  o.alpha = p.alpha;
+  linear_ = Eigen::VectorXd::Zero(n);
+  // The Hessian is factored; only the linear term is new.
+  triplets_.clear();
+  add_axis_objective(o, 0, triplets_, linear_);
+  rows_.assign(2 * n, SparseRow());
+  for (size_t j = 0; j < n; ++j) {
+    SparseRow& upper = rows_[2 * j];
+    upper.add(static_cast<int>(j), 1.0);
+    upper.bound = p.measured[j] + p.hi[j];
+    SparseRow& lower = rows_[2 * j + 1];
+    lower.add(static_cast<int>(j), -1.0);
+    lower.bound = -(p.measured[j] + p.lo[j]);
+  }
+  std::vector<int> warm;
+  shift_warm_start(warm_, 2, rows_.size(), warm);
+  const QuadraticProgram::Status status = qp_.solve(linear_, rows_, x_, warm);
+  // Not solved (never seen in the tests; a guard): the last iterate,
   // brought inside the bounds, is still a valid path.
-  for (size_t i = 0; i < n; ++i)
-    out[i] = std::clamp(x_[i], p.measured[i] + p.lo[i], p.measured[i] + p.hi[i]);
-  warm_state_ = solved ? state_ : std::vector<signed char>();
-  return steps;
-}
-
-double AxisPlanner::band_entry(size_t i, size_t j) const {
-  return i >= j ? band_[i * kBand + (i - j)] : band_[j * kBand + (j - i)];
+  for (size_t j = 0; j < n; ++j)
+    out[j] = std::clamp(x_[j], p.measured[j] + p.lo[j], p.measured[j] + p.hi[j]);
+  // An active bound holds exactly, not to the solver's rounding.
+  if (status == QuadraticProgram::Status::kSolved)
+    for (int r : qp_.active())
+      out[r / 2] = r % 2 == 0 ? p.measured[r / 2] + p.hi[r / 2]
+                              : p.measured[r / 2] + p.lo[r / 2];
+  warm_ = status == QuadraticProgram::Status::kSolved ? qp_.active()
+                                                       : std::vector<int>();
+  return qp_.steps();
 }
 
 double PathPlanner::crop_zoom(double crop) {
   return 1.0 / (1.0 - std::clamp(crop, 0.0, 0.5));
 }
 
-double PathPlanner::angle_margin(const PlannerSettings& s) const {
-  // Rotation turns the crop window's corners by about angle * (half the
-  // window's width) vertically: let it take at most half the vertical
-  // margin, the tighter one on a landscape frame.
+void PathPlanner::reset() {
+  warm_.clear();
+  reference_.clear();
+}
+
+double PathPlanner::corner_overflow(const Similarity& c, double crop) const {
+  const double hw = 0.5 * width_, hh = 0.5 * height_;
+  const double kept = 1.0 - std::clamp(crop, 0.0, 0.5);
+  const double cs = std::cos(c.angle), sn = std::sin(c.angle);
+  double worst = -1e300;
+  for (double sx : {-1.0, 1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      // The corner's source: R(-turn) (corner - shift).
+      const double ux = sx * hw * kept - c.dx, uy = sy * hh * kept - c.dy;
+      const double px = cs * ux + sn * uy, py = -sn * ux + cs * uy;
+      worst = std::max({worst, std::fabs(px) - hw, std::fabs(py) - hh});
+    }
+  }
+  return worst;
+}
+
+double PathPlanner::turn_weight() const {
+  // The turn weighs what it moves the picture: a pixel r from the centre
+  // moves r times the angle, and r^2 over a w x h frame averages
+  // (w^2 + h^2) / 12.
+  return (double(width_) * width_ + double(height_) * height_) / 12.0;
+}
+
+bool PathPlanner::factor(size_t n, int past_count, double alpha) {
+  const double weights[kAxes] = {1.0, 1.0, turn_weight()};
+  return factor_axes(qp_, n, past_count, alpha, weights, kAxes, triplets_,
+                     factored_count_, factored_past_, factored_alpha_);
+}
+
+void PathPlanner::build_rows(const std::vector<Similarity>& measured,
+                             const PlannerSettings& s) {
+  const size_t n = measured.size();
+  const int in = static_cast<int>(n);
   const double hw = 0.5 * width_, hh = 0.5 * height_;
   const double kept = 1.0 - std::clamp(s.crop, 0.0, 0.5);
-  const double by_crop =
-      0.5 * std::min(hh, hw) * (1.0 - kept) / (std::max(hw, hh) * kept);
-  return std::max(0.0, std::min(s.max_angle, by_crop));
+  const double bound_x = hw - kCornerSafety * hw * (1.0 - kept);
+  const double bound_y = hh - kCornerSafety * hh * (1.0 - kept);
+  rows_.assign(n * kRowsPerFrame, SparseRow());
+  for (size_t j = 0; j < n; ++j) {
+    const Similarity& m = measured[j];
+    const Similarity& c0 = reference_[j];
+    const double cs = std::cos(c0.angle), sn = std::sin(c0.angle);
+    const int fx = static_cast<int>(j), fy = in + fx, ft = 2 * in + fx;
+    SparseRow* row = &rows_[j * kRowsPerFrame];
+    for (double sx : {-1.0, 1.0}) {
+      for (double sy : {-1.0, 1.0}) {
+        // The corner's source p = R(-turn) (w - shift) at the reference,
+        // and its first-order change with the turn and the shifts:
+        //   dp_x = p_y dturn - cos dshift_x - sin dshift_y
+        //   dp_y = -p_x dturn + sin dshift_x - cos dshift_y
+        // with each correction = F - P.  Each corner bounds the side it
+        // lies on (the other side is a frame's width away).
+        const double ux = sx * hw * kept - c0.dx, uy = sy * hh * kept - c0.dy;
+        const double px = cs * ux + sn * uy, py = -sn * ux + cs * uy;
+        const double turn0 = c0.angle + m.angle;
+        SparseRow& rx = *row++;
+        rx.add(ft, sx * py);
+        rx.add(fx, -sx * cs);
+        rx.add(fy, -sx * sn);
+        rx.bound = bound_x - sx * (px - py * turn0 + cs * (c0.dx + m.dx) +
+                                   sn * (c0.dy + m.dy));
+        rx.normalize();
+        SparseRow& ry = *row++;
+        ry.add(ft, -sy * px);
+        ry.add(fx, sy * sn);
+        ry.add(fy, -sy * cs);
+        ry.bound = bound_y - sy * (py + px * turn0 - sn * (c0.dx + m.dx) +
+                                   cs * (c0.dy + m.dy));
+        ry.normalize();
+      }
+    }
+    // The user's cap on the turn.
+    const double cap = std::max(0.0, s.max_angle);
+    SparseRow& up = *row++;
+    up.add(ft, 1.0);
+    up.bound = m.angle + cap;
+    SparseRow& down = *row++;
+    down.add(ft, -1.0);
+    down.bound = cap - m.angle;
+  }
 }
 
-void PathPlanner::reset() {
-  x_.reset();
-  y_.reset();
-  angle_.reset();
-}
-
-void PathPlanner::plan_axis(AxisPlanner& planner, double Similarity::*axis,
-                            const std::vector<Similarity>& measured,
-                            const std::vector<Similarity>& past,
-                            double alpha) {
-  const size_t n = measured.size();
-  measured_axis_.resize(n);
-  for (size_t j = 0; j < n; ++j) measured_axis_[j] = measured[j].*axis;
-  AxisPlanner::Problem p;
-  p.measured = measured_axis_.data();
-  p.lo = lo_.data();
-  p.hi = hi_.data();
-  p.count = n;
-  p.alpha = alpha;
-  p.past_count = static_cast<int>(std::min<size_t>(past.size(), 2));
-  for (int k = 0; k < p.past_count; ++k)
-    p.past[2 - p.past_count + k] = past[past.size() - p.past_count + k].*axis;
-  planner.plan(p, axis_plan_);
-  for (size_t j = 0; j < n; ++j) plan_[j].*axis = axis_plan_[j];
+void PathPlanner::scale_inside(const std::vector<Similarity>& measured,
+                               double crop) {
+  for (size_t j = 0; j < measured.size(); ++j) {
+    const Similarity c = plan_[j] - measured[j];
+    if (corner_overflow(c, crop) <= 0.0) continue;
+    double lo = 0.0, hi = 1.0;  // none is inside; all of it is not
+    for (int it = 0; it < 30; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (corner_overflow(c * mid, crop) <= 0.0 ? lo : hi) = mid;
+    }
+    plan_[j] = measured[j] + c * lo;
+    plan_[j].log_scale = measured[j].log_scale;
+  }
 }
 
 const std::vector<Similarity>& PathPlanner::plan(
@@ -235,39 +276,75 @@ const std::vector<Similarity>& PathPlanner::plan(
     const PlannerSettings& settings) {
   const size_t n = measured.size();
   plan_ = measured;  // the scale axis (and any axis not planned) as measured
+  steps_ = passes_ = 0;
   if (n == 0) return plan_;
   const double alpha = planner_alpha(settings.cutoff_hz, rate_hz);
-  const double crop = std::clamp(settings.crop, 0.0, 0.5);
-  const double kept = 1.0 - crop;
-  const double hw = 0.5 * width_, hh = 0.5 * height_;
+  const int past_count = static_cast<int>(std::min<size_t>(past.size(), 2));
+  if (!factor(n, past_count, alpha)) return plan_;
 
-  const double angle_room = angle_margin(settings);
-  lo_.assign(n, -angle_room);
-  hi_.assign(n, angle_room);
-  plan_axis(angle_, &Similarity::angle, measured, past, alpha);
+  linear_ = Eigen::VectorXd::Zero(kAxes * n);
+  triplets_.clear();
+  axis_.resize(n);
+  for (int a = 0; a < kAxes; ++a) {
+    double Similarity::*member = axis_member(a);
+    for (size_t j = 0; j < n; ++j) axis_[j] = measured[j].*member;
+    AxisObjective o;
+    o.measured = axis_.data();
+    o.count = n;
+    o.past_count = past_count;
+    for (int k = 0; k < past_count; ++k)
+      o.past[2 - past_count + k] = past[past.size() - past_count + k].*member;
+    o.alpha = alpha;
+    o.weight = a == kTurn ? turn_weight() : 1.0;
+    add_axis_objective(o, static_cast<int>(a * n), triplets_, linear_);
+  }
 
-  // What each frame's rotation leaves of the margin: a turn by a moves the
-  // window's corners by a * (the other half side) on each axis, and turns
-  // the shift on the other axis into this one by a * that shift.  x is
-  // planned before y is known, so it reserves y's largest shift; y then
-  // takes x's planned one.  A little is kept back for the second-order
-  // terms this linear bound leaves out.
-  constexpr double kSafety = 0.99;
-  const double room_x = hw * crop, room_y = hh * crop;
-  auto turn = [&](size_t j) {
-    return std::fabs(plan_[j].angle - measured[j].angle);
-  };
-  for (size_t j = 0; j < n; ++j) {
-    hi_[j] = std::max(0.0, kSafety * (room_x - turn(j) * (hh * kept + room_y)));
-    lo_[j] = -hi_[j];
+  // The reference each frame is linearised about: the last plan's
+  // correction of the same frame (one on), the newest frames the last one's.
+  if (reference_.empty()) reference_.assign(1, Similarity());
+  std::vector<Similarity> shifted(n);
+  for (size_t j = 0; j < n; ++j)
+    shifted[j] = reference_[std::min(j + 1, reference_.size() - 1)];
+  reference_.swap(shifted);
+
+  std::vector<int> warm;
+  shift_warm_start(warm_, kRowsPerFrame, n * kRowsPerFrame, warm);
+  bool solved = false;
+  for (passes_ = 1; passes_ <= kMaxPasses; ++passes_) {
+    build_rows(measured, settings);
+    const QuadraticProgram::Status status = qp_.solve(linear_, rows_, x_, warm);
+    steps_ += qp_.steps();
+    solved = status == QuadraticProgram::Status::kSolved;
+    if (!solved) break;
+    double worst = 0.0;
+    for (size_t j = 0; j < n; ++j) {
+      plan_[j].dx = x_[j];
+      plan_[j].dy = x_[n + j];
+      plan_[j].angle = x_[2 * n + j];
+      reference_[j] = plan_[j] - measured[j];
+      reference_[j].log_scale = 0.0;
+      worst = std::max(worst, corner_overflow(reference_[j], settings.crop));
+    }
+    warm = qp_.active();
+    if (worst <= kOverflowTolerance) break;
   }
-  plan_axis(x_, &Similarity::dx, measured, past, alpha);
-  for (size_t j = 0; j < n; ++j) {
-    const double shift_x = std::fabs(plan_[j].dx - measured[j].dx);
-    hi_[j] = std::max(0.0, kSafety * (room_y - turn(j) * (hw * kept + shift_x)));
-    lo_[j] = -hi_[j];
+  passes_ = std::min(passes_, kMaxPasses);
+  if (!solved) {
+    // Not solved (a guard: never seen in the tests): the last iterate,
+    // each frame scaled back inside, is still a valid path, and the next
+    // frame starts afresh.
+    for (size_t j = 0; j < n; ++j) {
+      plan_[j].dx = x_[j];
+      plan_[j].dy = x_[n + j];
+      plan_[j].angle = x_[2 * n + j];
+    }
+    warm_.clear();
+    reference_.assign(1, Similarity());
+  } else {
+    warm_ = qp_.active();
   }
-  plan_axis(y_, &Similarity::dy, measured, past, alpha);
+  // The last pass may leave a corner a hair outside: bring it in exactly.
+  scale_inside(measured, settings.crop);
   return plan_;
 }
 

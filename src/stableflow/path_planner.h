@@ -5,27 +5,46 @@
 #include <cstddef>
 #include <vector>
 
+#include "quadratic_program.h"
 #include "types.h"
 
 namespace stableflow {
 
-// One axis of the plan, a small quadratic programme solved exactly:
+// The weight alpha of the planners' second differences for a cut-off of
+// `cutoff_hz` at `rate_hz` frames a second: the frequency whose gain is one
+// half.
+double planner_alpha(double cutoff_hz, double rate_hz);
+
+// One axis's part of a plan's objective,
 //
-//   minimise  sum_j (F_j - P_j)^2 + alpha * sum_j (F_j - 2 F_{j-1} + F_{j-2})^2
-//   subject to  lo_j <= F_j - P_j <= hi_j
+//   weight * [ sum_j (F_j - P_j)^2 + alpha * sum_j (F_j - 2 F_{j-1} + F_{j-2})^2 ]
 //
-// over F_0 .. F_{n-1}, with the planned path's two previous values (already
-// shown, so fixed) taken into the second differences.  P is the measured
-// path, F the planned one.  Without the bounds this is a Whittaker smoother:
-// a zero-phase low-pass with gain 1 / (1 + alpha (2 sin(pi f / rate))^4),
-// which passes a steady pan exactly (its second difference is zero) and
-// removes sway above its cut-off; the bounds keep the correction F - P
-// inside the crop margin, and the plan bends early to stay there instead
-// of being clipped when it arrives.
+// over F_0 .. F_{n-1}, with up to two fixed values before F_0 (the frames
+// already shown) taken into the second differences: its Hessian entries
+// (at variables offset .. offset + n - 1) and its linear term.  Without
+// bounds this is a Whittaker smoother: a zero-phase low-pass with gain
+// 1 / (1 + alpha (2 sin(pi f / rate))^4), which passes a steady pan
+// exactly (its second difference is zero) and removes sway above its
+// cut-off.
+struct AxisObjective {
+  const double* measured = nullptr;  // P_0 .. P_{n-1}
+  size_t count = 0;
+  double past[2] = {0.0, 0.0};  // F_{-2}, F_{-1}: the last values shown
+  int past_count = 0;           // how many of them there are (0, 1 or 2)
+  double alpha = 0.0;
+  double weight = 1.0;
+};
+void add_axis_objective(const AxisObjective& axis, int offset,
+                        std::vector<Eigen::Triplet<double>>& hessian,
+                        Eigen::VectorXd& linear);
+
+// One axis planned alone, inside bounds on its correction:
 //
-// The solver is a primal-dual active set method (each step one banded
-// Cholesky solve over the free frames), warm-started from the previous
-// frame's active set shifted by one: one to five steps a frame.
+//   minimise the AxisObjective  subject to  lo_j <= F_j - P_j <= hi_j
+//
+// The bounds keep the correction inside a margin, and the plan bends early
+// to stay there instead of being clipped when it arrives.  Warm-started
+// from the previous call's active bounds, shifted by one frame.
 class AxisPlanner {
  public:
   struct Problem {
@@ -33,52 +52,45 @@ class AxisPlanner {
     const double* lo = nullptr;        // bounds on F_j - P_j (lo_j <= 0 <= hi_j)
     const double* hi = nullptr;
     size_t count = 0;
-    // F_{-2}, F_{-1}: the last values shown, when there are (0, 1 or 2).
     double past[2] = {0.0, 0.0};
     int past_count = 0;
-    double alpha = 0.0;                // weight of the second differences
+    double alpha = 0.0;
   };
 
-  // Plans F_0 .. F_{n-1} into `out` (resized); returns the steps taken.
+  // Plans F_0 .. F_{n-1} into `out` (resized); returns the solver's steps.
   int plan(const Problem& p, std::vector<double>& out);
-
   // Forgets the warm start (a new stream or scene).
-  void reset();
-
-  static constexpr int kMaxSteps = 60;
+  void reset() { warm_.clear(); }
 
  private:
-  void build(const Problem& p);
-  // Active-set steps from state_ until it repeats (true) or max_steps.
-  bool active_set_steps(const Problem& p, int max_steps, int& steps);
-  double band_entry(size_t i, size_t j) const;  // A(i, j), |i - j| <= 2
-  bool solve_free(const Problem& p, const std::vector<signed char>& state,
-                  std::vector<double>& x);
-
-  // The problem's matrix in band storage: band_[i * 3 + k] = A(i, i - k).
-  std::vector<double> band_, rhs_;
-  std::vector<double> chol_, work_;
-  std::vector<size_t> free_index_;
-  std::vector<double> x_, multiplier_;
-  std::vector<signed char> state_, previous_state_;
-  // The last plan's active set, shifted by one frame for the next.
-  std::vector<signed char> warm_state_;
+  QuadraticProgram qp_;
+  size_t factored_count_ = 0;
+  int factored_past_ = -1;
+  double factored_alpha_ = -1.0;
+  std::vector<Eigen::Triplet<double>> triplets_;
+  std::vector<SparseRow> rows_;
+  std::vector<int> warm_;
+  Eigen::VectorXd linear_, x_;
 };
-
-// The weight alpha of AxisPlanner for a cut-off of `cutoff_hz` at
-// `rate_hz` frames a second: the frequency whose gain is one half.
-double planner_alpha(double cutoff_hz, double rate_hz);
 
 struct PlannerSettings {
   double crop = 0.15;       // share of the width and of the height given up
   double cutoff_hz = 0.25;  // motion slower than this is followed
-  double max_angle = 0.0;   // radians; 0 = no rotation correction
+  double max_angle = 0.0;   // radians: the user's cap on the turn; 0 = none
 };
 
-// Plans the whole correction frame by frame.  Rotation is planned first,
-// within its own bound; each frame's translation margin is then what the
-// crop leaves once that frame's rotation has turned the crop window's
-// corners, so the window stays inside the frame on every axis at once.
+// Plans the correction's turn and shifts as one quadratic programme over
+// the frames ahead: each axis's AxisObjective (the turn weighted by the
+// mean square distance of the frame's pixels from its centre, so that a
+// turn costs what it moves the picture), subject to every corner of the
+// crop window, mapped back through that frame's correction, lying inside
+// the frame.  A correction is a similarity, so a corner's source is
+// R(-turn) (corner - shift): linear in the shifts, and taken to first
+// order in the turn about the last plan's correction of the same frame,
+// which it is close to; a second pass relinearises where the exact corner
+// still falls outside.  Each frame's margin thus goes to the turn or to
+// the shift as that frame's shake needs, in the spirit of Grundmann,
+// Kwatra and Essa's crop-window constraints (CVPR 2011).
 class PathPlanner {
  public:
   PathPlanner(int width, int height) : width_(width), height_(height) {}
@@ -95,18 +107,41 @@ class PathPlanner {
 
   // The zoom that keeps the crop window of `crop` inside the frame.
   static double crop_zoom(double crop);
-  // The largest rotation correction the planner uses at this size and crop.
-  double angle_margin(const PlannerSettings& settings) const;
+  // How far (px, > 0 outside) the crop window's farthest corner falls
+  // outside the frame under `correction`, exactly.
+  double corner_overflow(const Similarity& correction, double crop) const;
+  // The solver's steps and the linearisation passes of the last plan.
+  int steps() const { return steps_; }
+  int passes() const { return passes_; }
+
+  static constexpr int kRowsPerFrame = 10;  // 8 corner rows, 2 of the cap
+  static constexpr int kMaxPasses = 3;
 
  private:
-  void plan_axis(AxisPlanner& planner, double Similarity::*axis,
-                 const std::vector<Similarity>& measured,
-                 const std::vector<Similarity>& past, double alpha);
+  double turn_weight() const;
+  bool factor(size_t n, int past_count, double alpha);
+  void build_rows(const std::vector<Similarity>& measured,
+                  const PlannerSettings& settings);
+  // Brings a plan whose solve failed inside the frame: each frame's
+  // correction scaled towards none (which is always inside) as far as it
+  // must be.
+  void scale_inside(const std::vector<Similarity>& measured, double crop);
 
   int width_, height_;
-  AxisPlanner x_, y_, angle_;
-  std::vector<double> measured_axis_, lo_, hi_, axis_plan_;
+  QuadraticProgram qp_;
+  size_t factored_count_ = 0;
+  int factored_past_ = -1;
+  double factored_alpha_ = -1.0;
+  std::vector<Eigen::Triplet<double>> triplets_;
+  std::vector<SparseRow> rows_;
+  std::vector<int> warm_;
+  // Each frame's correction about which its corners are linearised: the
+  // last plan's, one frame on.
+  std::vector<Similarity> reference_;
+  Eigen::VectorXd linear_, x_;
+  std::vector<double> axis_;
   std::vector<Similarity> plan_;
+  int steps_ = 0, passes_ = 0;
 };
 
 }  // namespace stableflow

@@ -293,8 +293,10 @@ double Stabilizer::scheduled_zoom(const std::vector<Similarity>& corrections,
 }
 
 CorrectionLimits Stabilizer::limits() const {
-  return correction_limits(width_, height_, settings_.max_shift,
-                           settings_.max_angle, settings_.model);
+  const double max_angle =
+      settings_.max_angle < 0.0 && plans() ? kPlanMaxAngle : settings_.max_angle;
+  return correction_limits(width_, height_, settings_.max_shift, max_angle,
+                           settings_.model);
 }
 
 double Stabilizer::zoom_for(size_t position, const Similarity& correction) {

@@ -58,7 +58,10 @@ struct StabilizerSettings {
   double sigma = 6.0;        // its standard deviation, frames
   BorderMode border = BorderMode::kFill;
   double max_shift = 0.05;   // < 1: fraction of the frame; >= 1: pixels
-  double max_angle = 2.0;    // degrees
+  // Degrees; below 0, each smoother's own: kPhysicsMaxAngle for the
+  // physics, and for the plan no cap but its crop window, which on the real
+  // clips wants up to 8 degrees of turn at crop 0.2 (docs/benchmarks.md).
+  double max_angle = -1.0;
   int analysis_width = 480;  // pixels; 0 = full width
   int max_features = 200;
   MotionModel model = MotionModel::kRigid;
@@ -70,6 +73,10 @@ struct StabilizerSettings {
 
   int radius() const { return window > 1 ? (window - 1) / 2 : 0; }
 };
+
+// The plan's cap on the turn when max_angle is left to the smoother: none
+// but what the crop window allows (the physics' is kPhysicsMaxAngle).
+constexpr double kPlanMaxAngle = 45.0;  // degrees
 
 // A plane to estimate motion on: the luma plane of a YUV frame, the gray
 // frame, or a packed RGB frame.  Not owned; only read during push().
