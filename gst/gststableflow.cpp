@@ -1436,9 +1436,11 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           MAX_LOOKAHEAD, DEFAULT_LOOKAHEAD, ready));
   g_object_class_install_property (gobject_class, PROP_CROP,
       g_param_spec_double ("crop", "Crop",
-          "Share of the frame's width and height the plan may give up to "
+          "Most of the frame's width and height the plan may give up to "
           "hold the view still: the output is zoomed by up to 1 / (1 - crop), "
-          "and no more than the correction needs (smoother=plan)", 0.0, 0.4,
+          "planned to zoom into a stretch of large shake and keep more of "
+          "the frame elsewhere; live with border=fill the zoom stays at 1.11 "
+          "and the rest is filled (smoother=plan)", 0.0, 0.4,
           DEFAULT_CROP, playing));
   g_object_class_install_property (gobject_class, PROP_CUTOFF,
       g_param_spec_double ("cutoff", "Cut-off",

@@ -12,3 +12,6 @@ endif
 # The warp alone beside OpenCV's warpAffine (docs/benchmarks.md).
 warp_benchmark = executable('stableflow-warp-benchmark', 'warp_benchmark.cpp',
   dependencies : stableflow_core_dep)
+# The path planner's solve per frame on a measured path (docs/algorithm.md).
+plan_benchmark = executable('stableflow-plan-benchmark', 'plan_benchmark.cpp',
+  dependencies : stableflow_core_dep)

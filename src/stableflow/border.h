@@ -50,6 +50,7 @@ class AdaptiveZoom {
       : release_frames_(release_frames) {}
   double next(const double* needs, size_t count);
   void reset() { zoom_ = 1.0; }
+  void start_at(double zoom) { zoom_ = zoom; }
   double zoom() const { return zoom_; }
 
  private:

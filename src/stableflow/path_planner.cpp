@@ -1,5 +1,7 @@
 #include "path_planner.h"
 
+#include "border.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -72,38 +74,6 @@ void add_axis_objective(const AxisObjective& a, int offset,
 
 namespace {
 
-// Factors the Hessian of `axes` axes of `n` frames when it differs from the
-// one factored (it depends on the sizes and alpha only, so a stream's
-// frames share one factorization).
-template <typename Weights>
-bool factor_axes(QuadraticProgram& qp, size_t n, int past_count, double alpha,
-                 const Weights& weights, int axes,
-                 std::vector<Eigen::Triplet<double>>& triplets,
-                 size_t& factored_count, int& factored_past,
-                 double& factored_alpha) {
-  if (qp.has_hessian() && factored_count == n && factored_past == past_count &&
-      factored_alpha == alpha)
-    return true;
-  triplets.clear();
-  Eigen::VectorXd unused = Eigen::VectorXd::Zero(axes * n);
-  std::vector<double> zeros(n, 0.0);
-  for (int axis = 0; axis < axes; ++axis) {
-    AxisObjective o;
-    o.measured = zeros.data();
-    o.count = n;
-    o.past_count = past_count;
-    o.alpha = alpha;
-    o.weight = weights[axis];
-    add_axis_objective(o, static_cast<int>(axis * n), triplets, unused);
-  }
-  Eigen::SparseMatrix<double> h(axes * n, axes * n);
-  h.setFromTriplets(triplets.begin(), triplets.end());
-  factored_count = n;
-  factored_past = past_count;
-  factored_alpha = alpha;
-  return qp.set_hessian(h);
-}
-
 // The last solve's active rows, one frame on (frame j becomes j - 1).
 void shift_warm_start(const std::vector<int>& active, int rows_per_frame,
                       size_t rows, std::vector<int>& warm) {
@@ -117,16 +87,37 @@ void shift_warm_start(const std::vector<int>& active, int rows_per_frame,
 
 }  // namespace
 
+bool StackedObjective::build(const std::vector<AxisObjective>& axes,
+                             QuadraticProgram& qp, Eigen::VectorXd& linear) {
+  // The Hessian depends on each axis's size, past, alpha and weight only:
+  // a stream's frames share one factorization.
+  key_scratch_.clear();
+  size_t total = 0;
+  for (const AxisObjective& a : axes) {
+    key_scratch_.insert(key_scratch_.end(),
+                        {double(a.count), double(a.past_count), a.alpha, a.weight});
+    total += a.count;
+  }
+  linear = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(total));
+  triplets_.clear();
+  int offset = 0;
+  for (const AxisObjective& a : axes) {
+    add_axis_objective(a, offset, triplets_, linear);
+    offset += static_cast<int>(a.count);
+  }
+  if (qp.has_hessian() && key_scratch_ == key_) return true;
+  Eigen::SparseMatrix<double> h(total, total);
+  h.setFromTriplets(triplets_.begin(), triplets_.end());
+  key_ = key_scratch_;
+  if (qp.set_hessian(h)) return true;
+  key_.clear();
+  return false;
+}
+
 int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
   const size_t n = p.count;
   out.assign(n, 0.0);
   if (n == 0) return 0;
-  const double weights[1] = {1.0};
-  if (!factor_axes(qp_, n, p.past_count, p.alpha, weights, 1, triplets_,
-                   factored_count_, factored_past_, factored_alpha_)) {
-    out.assign(p.measured, p.measured + n);
-    return 0;
-  }
   AxisObjective o;
   o.measured = p.measured;
   o.count = n;
@@ -134,10 +125,10 @@ int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
   o.past[1] = p.past[1];
   o.past_count = p.past_count;
   o.alpha = p.alpha;
-  linear_ = Eigen::VectorXd::Zero(n);
-  // The Hessian is factored; only the linear term is new.
-  triplets_.clear();
-  add_axis_objective(o, 0, triplets_, linear_);
+  if (!objective_.build({o}, qp_, linear_)) {
+    out.assign(p.measured, p.measured + n);
+    return 0;
+  }
   rows_.assign(2 * n, SparseRow());
   for (size_t j = 0; j < n; ++j) {
     SparseRow& upper = rows_[2 * j];
@@ -171,11 +162,12 @@ double PathPlanner::crop_zoom(double crop) {
 void PathPlanner::reset() {
   warm_.clear();
   reference_.clear();
+  window_size_.reset();
+  kept_shown_.clear();
 }
 
-double PathPlanner::corner_overflow(const Similarity& c, double crop) const {
+double PathPlanner::corner_overflow(const Similarity& c, double kept) const {
   const double hw = 0.5 * width_, hh = 0.5 * height_;
-  const double kept = 1.0 - std::clamp(crop, 0.0, 0.5);
   const double cs = std::cos(c.angle), sn = std::sin(c.angle);
   double worst = -1e300;
   for (double sx : {-1.0, 1.0}) {
@@ -189,17 +181,10 @@ double PathPlanner::corner_overflow(const Similarity& c, double crop) const {
   return worst;
 }
 
-double PathPlanner::turn_weight() const {
-  // The turn weighs what it moves the picture: a pixel r from the centre
-  // moves r times the angle, and r^2 over a w x h frame averages
-  // (w^2 + h^2) / 12.
+double PathPlanner::picture_weight() const {
+  // A pixel r from the centre moves r times a turn, and r^2 over a w x h
+  // frame averages (w^2 + h^2) / 12.
   return (double(width_) * width_ + double(height_) * height_) / 12.0;
-}
-
-bool PathPlanner::factor(size_t n, int past_count, double alpha) {
-  const double weights[kAxes] = {1.0, 1.0, turn_weight()};
-  return factor_axes(qp_, n, past_count, alpha, weights, kAxes, triplets_,
-                     factored_count_, factored_past_, factored_alpha_);
 }
 
 void PathPlanner::build_rows(const std::vector<Similarity>& measured,
@@ -207,9 +192,9 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
   const size_t n = measured.size();
   const int in = static_cast<int>(n);
   const double hw = 0.5 * width_, hh = 0.5 * height_;
-  const double kept = 1.0 - std::clamp(s.crop, 0.0, 0.5);
-  const double bound_x = hw - kCornerSafety * hw * (1.0 - kept);
-  const double bound_y = hh - kCornerSafety * hh * (1.0 - kept);
+  const double crop = std::clamp(s.crop, 0.0, 0.5), kept = 1.0 - crop;
+  const double bound_x = hw - kCornerSafety * hw * crop;
+  const double bound_y = hh - kCornerSafety * hh * crop;
   rows_.assign(n * kRowsPerFrame, SparseRow());
   for (size_t j = 0; j < n; ++j) {
     const Similarity& m = measured[j];
@@ -255,19 +240,55 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
   }
 }
 
-void PathPlanner::scale_inside(const std::vector<Similarity>& measured,
-                               double crop) {
+void PathPlanner::read_solution(const std::vector<Similarity>& measured) {
+  const size_t n = measured.size();
+  for (size_t j = 0; j < n; ++j) {
+    plan_[j].dx = x_[j];
+    plan_[j].dy = x_[n + j];
+    plan_[j].angle = x_[2 * n + j];
+  }
+}
+
+void PathPlanner::scale_inside(const std::vector<Similarity>& measured) {
   for (size_t j = 0; j < measured.size(); ++j) {
     const Similarity c = plan_[j] - measured[j];
-    if (corner_overflow(c, crop) <= 0.0) continue;
+    if (corner_overflow(c, kept_[j]) <= 0.0) continue;
     double lo = 0.0, hi = 1.0;  // none is inside; all of it is not
     for (int it = 0; it < 30; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (corner_overflow(c * mid, crop) <= 0.0 ? lo : hi) = mid;
+      (corner_overflow(c * mid, kept_[j]) <= 0.0 ? lo : hi) = mid;
     }
     plan_[j] = measured[j] + c * lo;
     plan_[j].log_scale = measured[j].log_scale;
   }
+}
+
+void PathPlanner::plan_window_size(const std::vector<Similarity>& measured,
+                                   double rate_hz, const PlannerSettings& s) {
+  // The largest window each frame's correction leaves inside the frame is
+  // the inverse of the zoom it needs; the plan's window (1 - crop) always
+  // fits.  The size is then planned towards the whole frame under those
+  // bounds, as smooth as its own cut-off asks.
+  const size_t n = measured.size();
+  const double smallest = kept_[0];
+  ones_.assign(n, 1.0);
+  size_lo_.assign(n, smallest - 1.0);
+  size_hi_.resize(n);
+  for (size_t j = 0; j < n; ++j) {
+    const double need =
+        needed_zoom(plan_[j] - measured[j], width_, height_, 1.0 / smallest);
+    size_hi_[j] = std::max(1.0 / need, smallest) - 1.0;
+  }
+  AxisPlanner::Problem p;
+  p.measured = ones_.data();
+  p.lo = size_lo_.data();
+  p.hi = size_hi_.data();
+  p.count = n;
+  p.past_count = static_cast<int>(std::min<size_t>(kept_shown_.size(), 2));
+  for (int k = 0; k < p.past_count; ++k)
+    p.past[2 - p.past_count + k] = kept_shown_[kept_shown_.size() - p.past_count + k];
+  p.alpha = planner_alpha(s.zoom_cutoff_hz, rate_hz);
+  window_size_.plan(p, kept_);
 }
 
 const std::vector<Similarity>& PathPlanner::plan(
@@ -276,28 +297,27 @@ const std::vector<Similarity>& PathPlanner::plan(
     const PlannerSettings& settings) {
   const size_t n = measured.size();
   plan_ = measured;  // the scale axis (and any axis not planned) as measured
+  kept_.assign(n, 1.0 - std::clamp(settings.crop, 0.0, 0.5));
   steps_ = passes_ = 0;
   if (n == 0) return plan_;
-  const double alpha = planner_alpha(settings.cutoff_hz, rate_hz);
-  const int past_count = static_cast<int>(std::min<size_t>(past.size(), 2));
-  if (!factor(n, past_count, alpha)) return plan_;
 
-  linear_ = Eigen::VectorXd::Zero(kAxes * n);
-  triplets_.clear();
-  axis_.resize(n);
-  for (int a = 0; a < kAxes; ++a) {
+  // The objective: x, y and the turn towards the measured path.
+  const int past_count = static_cast<int>(std::min<size_t>(past.size(), 2));
+  axes_.assign(3, AxisObjective());
+  for (int a = 0; a < 3; ++a) {
     double Similarity::*member = axis_member(a);
-    for (size_t j = 0; j < n; ++j) axis_[j] = measured[j].*member;
-    AxisObjective o;
-    o.measured = axis_.data();
+    axis_values_[a].resize(n);
+    for (size_t j = 0; j < n; ++j) axis_values_[a][j] = measured[j].*member;
+    AxisObjective& o = axes_[a];
+    o.measured = axis_values_[a].data();
     o.count = n;
     o.past_count = past_count;
     for (int k = 0; k < past_count; ++k)
       o.past[2 - past_count + k] = past[past.size() - past_count + k].*member;
-    o.alpha = alpha;
-    o.weight = a == kTurn ? turn_weight() : 1.0;
-    add_axis_objective(o, static_cast<int>(a * n), triplets_, linear_);
+    o.alpha = planner_alpha(settings.cutoff_hz, rate_hz);
+    o.weight = a == kTurn ? picture_weight() : 1.0;
   }
+  if (!objective_.build(axes_, qp_, linear_)) return plan_;
 
   // The reference each frame is linearised about: the last plan's
   // correction of the same frame (one on), the newest frames the last one's.
@@ -315,36 +335,32 @@ const std::vector<Similarity>& PathPlanner::plan(
     const QuadraticProgram::Status status = qp_.solve(linear_, rows_, x_, warm);
     steps_ += qp_.steps();
     solved = status == QuadraticProgram::Status::kSolved;
+    read_solution(measured);
     if (!solved) break;
     double worst = 0.0;
     for (size_t j = 0; j < n; ++j) {
-      plan_[j].dx = x_[j];
-      plan_[j].dy = x_[n + j];
-      plan_[j].angle = x_[2 * n + j];
       reference_[j] = plan_[j] - measured[j];
       reference_[j].log_scale = 0.0;
-      worst = std::max(worst, corner_overflow(reference_[j], settings.crop));
+      worst = std::max(worst, corner_overflow(reference_[j], kept_[j]));
     }
     warm = qp_.active();
     if (worst <= kOverflowTolerance) break;
   }
   passes_ = std::min(passes_, kMaxPasses);
-  if (!solved) {
+  if (solved) {
+    warm_ = qp_.active();
+  } else {
     // Not solved (a guard: never seen in the tests): the last iterate,
     // each frame scaled back inside, is still a valid path, and the next
     // frame starts afresh.
-    for (size_t j = 0; j < n; ++j) {
-      plan_[j].dx = x_[j];
-      plan_[j].dy = x_[n + j];
-      plan_[j].angle = x_[2 * n + j];
-    }
     warm_.clear();
-    reference_.assign(1, Similarity());
-  } else {
-    warm_ = qp_.active();
+    reference_.clear();
   }
   // The last pass may leave a corner a hair outside: bring it in exactly.
-  scale_inside(measured, settings.crop);
+  scale_inside(measured);
+  if (settings.plan_zoom) plan_window_size(measured, rate_hz, settings);
+  kept_shown_.push_back(kept_[0]);
+  if (kept_shown_.size() > 2) kept_shown_.erase(kept_shown_.begin());
   return plan_;
 }
 

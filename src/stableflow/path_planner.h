@@ -38,6 +38,21 @@ void add_axis_objective(const AxisObjective& axis, int offset,
                         std::vector<Eigen::Triplet<double>>& hessian,
                         Eigen::VectorXd& linear);
 
+// Several axes' objectives side by side (each at the next variables), the
+// Hessian factored again only when an axis's size, past, alpha or weight
+// changes.
+class StackedObjective {
+ public:
+  // Sets `linear` and, when needed, `qp`'s Hessian; false if that is not
+  // positive definite.
+  bool build(const std::vector<AxisObjective>& axes, QuadraticProgram& qp,
+             Eigen::VectorXd& linear);
+
+ private:
+  std::vector<double> key_, key_scratch_;
+  std::vector<Eigen::Triplet<double>> triplets_;
+};
+
 // One axis planned alone, inside bounds on its correction:
 //
 //   minimise the AxisObjective  subject to  lo_j <= F_j - P_j <= hi_j
@@ -64,33 +79,43 @@ class AxisPlanner {
 
  private:
   QuadraticProgram qp_;
-  size_t factored_count_ = 0;
-  int factored_past_ = -1;
-  double factored_alpha_ = -1.0;
-  std::vector<Eigen::Triplet<double>> triplets_;
+  StackedObjective objective_;
   std::vector<SparseRow> rows_;
   std::vector<int> warm_;
   Eigen::VectorXd linear_, x_;
 };
 
 struct PlannerSettings {
-  double crop = 0.15;       // share of the width and of the height given up
+  double crop = 0.15;       // the most of the width and height given up
   double cutoff_hz = 0.25;  // motion slower than this is followed
   double max_angle = 0.0;   // radians: the user's cap on the turn; 0 = none
+  // Plans the crop window's size too, frame by frame between 1 - crop and
+  // the whole frame, once the path is planned with the window at 1 - crop:
+  // the largest window each frame's correction allows is a bound, and the
+  // window's size is the smoothest path under those bounds (an AxisPlanner
+  // drawn towards the whole frame, low-passed at zoom_cutoff_hz).  A
+  // stretch of large shake is zoomed into ahead of time, a calm one keeps
+  // more of the frame, and the zoom never follows the shake.  Off, the
+  // window is 1 - crop throughout.
+  bool plan_zoom = false;
+  // 0.05 Hz: the zoom's breathing (its RMS about its own 1 s mean) on the
+  // real clips at most 0.16%, at 0.1 Hz up to 0.24% (docs/algorithm.md).
+  double zoom_cutoff_hz = 0.05;
 };
 
 // Plans the correction's turn and shifts as one quadratic programme over
-// the frames ahead: each axis's AxisObjective (the turn weighted by the
-// mean square distance of the frame's pixels from its centre, so that a
-// turn costs what it moves the picture), subject to every corner of the
-// crop window, mapped back through that frame's correction, lying inside
-// the frame.  A correction is a similarity, so a corner's source is
-// R(-turn) (corner - shift): linear in the shifts, and taken to first
-// order in the turn about the last plan's correction of the same frame,
-// which it is close to; a second pass relinearises where the exact corner
-// still falls outside.  Each frame's margin thus goes to the turn or to
-// the shift as that frame's shake needs, in the spirit of Grundmann,
-// Kwatra and Essa's crop-window constraints (CVPR 2011).
+// the frames ahead: each axis's AxisObjective (the turn weighted by the mean
+// square distance of the frame's pixels from its centre, so that a turn
+// costs what it moves the picture), subject to every corner of the crop
+// window, mapped back through that frame's correction, lying inside the
+// frame.  A correction is a similarity, so a corner's source is
+// R(-turn) (corner - shift): linear in the shifts, and taken to first order
+// in the turn about the last plan's correction of the same frame, which it
+// is close to; another pass relinearises where an exact corner still falls
+// outside.  Each frame's margin thus goes to the turn or to the shift as
+// that frame's shake needs, in the spirit of Grundmann, Kwatra and Essa's
+// crop-window constraints (CVPR 2011).  With plan_zoom, the window's size
+// is planned after (see PlannerSettings).
 class PathPlanner {
  public:
   PathPlanner(int width, int height) : width_(width), height_(height) {}
@@ -103,44 +128,53 @@ class PathPlanner {
                                       const std::vector<Similarity>& past,
                                       double rate_hz,
                                       const PlannerSettings& settings);
+  // The crop window's size of each frame of the last plan (the share of
+  // the width and height it keeps): the output's zoom is its inverse.
+  const std::vector<double>& kept() const { return kept_; }
   void reset();
 
   // The zoom that keeps the crop window of `crop` inside the frame.
   static double crop_zoom(double crop);
-  // How far (px, > 0 outside) the crop window's farthest corner falls
-  // outside the frame under `correction`, exactly.
-  double corner_overflow(const Similarity& correction, double crop) const;
-  // The solver's steps and the linearisation passes of the last plan.
+  // How far (px, > 0 outside) the farthest corner of a crop window keeping
+  // `kept` of the frame falls outside it under `correction`, exactly.
+  double corner_overflow(const Similarity& correction, double kept) const;
+  // The solver's steps, the rows active at the solution and the
+  // linearisation passes of the last plan.
   int steps() const { return steps_; }
+  size_t active_rows() const { return qp_.active().size(); }
   int passes() const { return passes_; }
 
-  static constexpr int kRowsPerFrame = 10;  // 8 corner rows, 2 of the cap
+  // Per frame: 8 corner rows and 2 of the turn's cap.
+  static constexpr int kRowsPerFrame = 10;
   static constexpr int kMaxPasses = 3;
 
  private:
-  double turn_weight() const;
-  bool factor(size_t n, int past_count, double alpha);
+  double picture_weight() const;
   void build_rows(const std::vector<Similarity>& measured,
                   const PlannerSettings& settings);
-  // Brings a plan whose solve failed inside the frame: each frame's
-  // correction scaled towards none (which is always inside) as far as it
-  // must be.
-  void scale_inside(const std::vector<Similarity>& measured, double crop);
+  void read_solution(const std::vector<Similarity>& measured);
+  void plan_window_size(const std::vector<Similarity>& measured,
+                        double rate_hz, const PlannerSettings& settings);
+  // Brings a frame whose corner is still outside inside: its correction
+  // scaled towards none (which is always inside) as far as it must be.
+  void scale_inside(const std::vector<Similarity>& measured);
 
   int width_, height_;
   QuadraticProgram qp_;
-  size_t factored_count_ = 0;
-  int factored_past_ = -1;
-  double factored_alpha_ = -1.0;
-  std::vector<Eigen::Triplet<double>> triplets_;
+  StackedObjective objective_;
+  std::vector<AxisObjective> axes_;
   std::vector<SparseRow> rows_;
   std::vector<int> warm_;
   // Each frame's correction about which its corners are linearised: the
   // last plan's, one frame on.
   std::vector<Similarity> reference_;
+  AxisPlanner window_size_;
+  std::vector<double> kept_shown_;  // the window's size of the last frames shown
+  std::vector<double> ones_, size_lo_, size_hi_;
   Eigen::VectorXd linear_, x_;
-  std::vector<double> axis_;
+  std::vector<double> axis_values_[3];
   std::vector<Similarity> plan_;
+  std::vector<double> kept_;
   int steps_ = 0, passes_ = 0;
 };
 

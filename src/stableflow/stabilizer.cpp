@@ -74,6 +74,8 @@ void Stabilizer::reset() {
   frames_.clear();
   popped_in_history_ = 0;
   adaptive_zoom_.reset();
+  held_zoom_.reset();
+  plan_zoom_ = 1.0;
   planner_.reset();
   plan_past_.clear();
   radius_ = settings_.radius();
@@ -188,11 +190,15 @@ Similarity Stabilizer::first_pass(VirtualCamera& camera, size_t i,
                         frames_[i].step_seconds, spring, window_cut);
 }
 
-PlannerSettings Stabilizer::planner_settings() const {
+PlannerSettings Stabilizer::planner_settings(double measured_rate_hz) const {
   PlannerSettings p;
   p.crop = settings_.crop;
   p.cutoff_hz = settings_.cutoff_hz;
   p.max_angle = limits().angle;
+  // Live with kFill the zoom is fixed (see plan_frame).
+  p.plan_zoom = settings_.border == BorderMode::kZoom ||
+                (settings_.border == BorderMode::kFill &&
+                 predicted_frames(measured_rate_hz) == 0);
   return p;
 }
 
@@ -230,7 +236,7 @@ void Stabilizer::plan_frame(size_t position, bool draining) {
     const Similarity newest = plan_window_.back();
     plan_window_.resize(held + predicted_frames(rate), newest);
   }
-  const PlannerSettings p = planner_settings();
+  const PlannerSettings p = planner_settings(rate);
   const std::vector<Similarity>& plan =
       planner_.plan(plan_window_, plan_past_, rate, p);
   if (!all_finite(plan)) {
@@ -250,12 +256,26 @@ void Stabilizer::plan_frame(size_t position, bool draining) {
 
   if (settings_.border == BorderMode::kCrop) {
     r.zoom = zoom();
-  } else if (settings_.border == BorderMode::kZoom ||
-             settings_.border == BorderMode::kFill) {
+  } else if (p.plan_zoom) {
+    // The plan's own window.
+    r.zoom = std::min(1.0 / planner_.kept()[0], plan_zoom_ceiling(rate));
+    plan_zoom_ = r.zoom;
+  } else if (settings_.border == BorderMode::kFill) {
+    // Live: the zoom rises as the corrections first need it, up to
+    // kPredictedFillZoomCeiling, and stays: a zoom planned over a quarter
+    // second breathes with the shake (docs/algorithm.md).  A stream that
+    // needs a zoom from its first frames starts there rather than zooming
+    // in while it plays.  What a larger correction uncovers is filled.
     corrections_.clear();
     for (size_t j = 0; j < held; ++j)
       corrections_.push_back(plan[j] - plan_window_[j]);
-    r.zoom = scheduled_zoom(corrections_, plan_zoom_ceiling(rate));
+    const double ceiling = plan_zoom_ceiling(rate);
+    if (plan_past_.size() == 1) {
+      for (const Similarity& c : corrections_)
+        if (needed_zoom(c, width_, height_, ceiling) > 1.0 + 1e-6)
+          held_zoom_.start_at(ceiling);
+    }
+    r.zoom = plan_zoom_ = scheduled_zoom(held_zoom_, corrections_, ceiling);
   } else {
     r.zoom = 1.0;
   }
@@ -284,12 +304,13 @@ double Stabilizer::plan_zoom_ceiling(double measured_rate_hz) const {
   return ceiling;
 }
 
-double Stabilizer::scheduled_zoom(const std::vector<Similarity>& corrections,
+double Stabilizer::scheduled_zoom(AdaptiveZoom& zoom,
+                                  const std::vector<Similarity>& corrections,
                                   double ceiling) {
   zoom_needs_.clear();
   for (const Similarity& c : corrections)
     zoom_needs_.push_back(needed_zoom(c, width_, height_, ceiling));
-  return adaptive_zoom_.next(zoom_needs_.data(), zoom_needs_.size());
+  return zoom.next(zoom_needs_.data(), zoom_needs_.size());
 }
 
 CorrectionLimits Stabilizer::limits() const {
@@ -317,7 +338,7 @@ double Stabilizer::zoom_for(size_t position, const Similarity& correction) {
     corrections_.push_back(bound_correction(
         first_pass(camera, i, smooth_at(i)) - frames_[i].measured_path,
         bounds));
-  return scheduled_zoom(corrections_, ceiling);
+  return scheduled_zoom(adaptive_zoom_, corrections_, ceiling);
 }
 
 void Stabilizer::trim_history() {
@@ -334,7 +355,7 @@ double Stabilizer::zoom() const {
                  : crop_zoom(limits(), width_, height_);
     case BorderMode::kZoom:
     case BorderMode::kFill:
-      return adaptive_zoom_.zoom();
+      return plans() ? plan_zoom_ : adaptive_zoom_.zoom();
     default:
       return 1.0;
   }

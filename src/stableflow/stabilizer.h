@@ -3,6 +3,7 @@
 #pragma once
 
 #include <deque>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -35,12 +36,14 @@ enum class Smoother {
 
 struct StabilizerSettings {
   Smoother smoother = Smoother::kPhysics;
-  // kPlan: the share of the width and height that may be given up, and
+  // kPlan: the most of the width and height that may be given up, and
   // the slowest motion removed (slower motion is taken as intended).
-  // 0.2: 10% a side, as phones' preview stabilization allows; it took the
-  // median share of jitter left on the real clips from 0.38 to 0.27
-  // (docs/benchmarks.md, "Real footage").
-  double crop = 0.2;
+  // With kZoom and kFill on a file the window's size is planned, and a
+  // frame gives up only what its stretch of shake needs: at 0.25 the real
+  // clips keep 0.85 of the frame on average (docs/benchmarks.md, "The
+  // whole picture").  Live with kFill the zoom is fixed at
+  // kPredictedFillZoomCeiling and the window's rest is filled.
+  double crop = 0.25;
   double cutoff_hz = 0.25;
   // kPlan: the least time ahead, in seconds, the plan spans.  Where the
   // frames held cover less (a live look-ahead), the camera is taken to stay
@@ -152,7 +155,7 @@ class Stabilizer {
   bool plans() const {
     return settings_.smoother == Smoother::kPlan && !settings_.tripod;
   }
-  PlannerSettings planner_settings() const;
+  PlannerSettings planner_settings(double measured_rate_hz) const;
   // kPlan: how many frames beyond those held the plan takes the camera to
   // stay still for (see plan_horizon), at the nominal frame rate, or at
   // `measured_rate_hz` (the timestamps') without one.
@@ -161,7 +164,8 @@ class Stabilizer {
   static constexpr size_t kMaxPredictedFrames = 300;  // 1.25 s at 240 fps
   // The zoom of the frame at `position` given each frame's correction from
   // there on as far as is known (needs[0] is that frame's).
-  double scheduled_zoom(const std::vector<Similarity>& corrections,
+  double scheduled_zoom(AdaptiveZoom& zoom,
+                        const std::vector<Similarity>& corrections,
                         double ceiling);
   double zoom_for(size_t position, const Similarity& correction);
   CorrectionLimits limits() const;
@@ -184,6 +188,10 @@ class Stabilizer {
   PathPlanner planner_;
   std::vector<Similarity> plan_window_, plan_past_, corrections_;
   AdaptiveZoom adaptive_zoom_;
+  double plan_zoom_ = 1.0;  // the plan's zoom of the last frame shown
+  // Live with kFill: a zoom that rises to what the corrections need and
+  // never relaxes.
+  AdaptiveZoom held_zoom_{std::numeric_limits<double>::infinity()};
   std::vector<double> zoom_needs_;
   AnalysisScratch analysis_scratch_;
   cv::Mat gray_, denoised_;

@@ -953,9 +953,15 @@ GST_START_TEST (test_the_zoom_covers_every_correction)
       stableflow::MotionModel::kRigid);
   check_zoom_covers_every_correction ("smoother=physics border=zoom",
       stableflow::crop_zoom (limits, 320, 180));
-  /* The plan (the default): the zoom of its crop, 0.2. */
+  /* The plan (the default): the zoom of the crop it advertises. */
+  GstElement *element = gst_element_factory_make ("stableflow", NULL);
+  GParamSpec *crop = g_object_class_find_property (G_OBJECT_GET_CLASS (element),
+      "crop");
+  const double default_crop =
+      g_value_get_double (g_param_spec_get_default_value (crop));
+  gst_object_unref (element);
   check_zoom_covers_every_correction ("border=zoom",
-      stableflow::PathPlanner::crop_zoom (0.2));
+      stableflow::PathPlanner::crop_zoom (default_crop));
 }
 
 GST_END_TEST;
