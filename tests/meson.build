@@ -9,6 +9,7 @@ core_tests = [
   'test_scene_cut',
   'test_virtual_camera',
   'test_planner',
+  'test_quadratic_program',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

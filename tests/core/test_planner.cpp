@@ -281,6 +281,21 @@ double high_pass_rms(const std::vector<double>& v) {
 double walking_sway(double t) { return 6.0 * std::sin(2 * kPi * 1.1 * t); }
 double pan_with_sway(double t) { return 40.0 * t + walking_sway(t); }
 
+// RMS of a series minus its centred 1 s moving average, where that
+// average is whole (30 fps).
+double rms_about_second_average(const std::vector<double>& v) {
+  double sum = 0.0;
+  int count = 0;
+  for (size_t i = 15; i + 15 < v.size(); ++i) {
+    double mean = 0.0;
+    for (size_t j = i - 15; j <= i + 15; ++j) mean += v[j];
+    mean /= 31.0;
+    sum += (v[i] - mean) * (v[i] - mean);
+    ++count;
+  }
+  return std::sqrt(sum / std::max(count, 1));
+}
+
 }  // namespace
 
 TEST(a_walking_sway_within_the_crop_is_removed) {
@@ -337,6 +352,103 @@ TEST(the_tripod_mode_is_the_same_over_the_plan) {
   for (size_t i = 0; i < planned.size() && i < physics.size(); ++i)
     worst = std::max(worst, std::fabs(planned[i] - physics[i]));
   CHECK_LT(worst, 1e-9);
+}
+
+TEST(the_turn_takes_the_margin_the_shifts_leave) {
+  // A pure roll of 5.2 degrees at 1 Hz on 640x360 with crop 0.2: more than
+  // half the vertical margin allows a turn (4.0 degrees), less than the
+  // whole.  Planned with the shifts, the turn may use all of it: the roll is
+  // held, and every corner stays inside (the exact geometry of needed_zoom,
+  // which knows nothing of the planner).
+  const int width = 640, height = 360;
+  const double crop = 0.2, kept = 1.0 - crop;
+  const double half_margin_turn = 0.5 * 0.5 * height * crop / (0.5 * width * kept);
+  PathPlanner planner(width, height);
+  PlannerSettings s;
+  s.crop = crop;
+  s.max_angle = kPi / 4;
+  std::vector<Similarity> measured(360);
+  for (size_t i = 0; i < measured.size(); ++i)
+    measured[i].angle = 0.09 * std::sin(2 * kPi * 1.0 * i / 30.0);
+  std::vector<Similarity> past;
+  std::vector<double> in, out;
+  double largest_turn = 0.0, worst_zoom = 1.0;
+  for (size_t i = 0; i + 61 <= measured.size(); ++i) {
+    const std::vector<Similarity> window(measured.begin() + i,
+                                         measured.begin() + i + 61);
+    const Similarity f = planner.plan(window, past, 30.0, s)[0];
+    past.push_back(f);
+    const Similarity c = f - window[0];
+    largest_turn = std::max(largest_turn, std::fabs(c.angle));
+    worst_zoom = std::max(worst_zoom, needed_zoom(c, width, height, 10.0));
+    in.push_back(window[0].angle);
+    out.push_back(f.angle);
+  }
+  std::printf("  largest turn %.2f degrees (half the margin: %.2f), zoom needed "
+              "%.4f of %.4f, roll left %.4f of %.4f rad\n",
+              largest_turn * 180 / kPi, half_margin_turn * 180 / kPi, worst_zoom,
+              PathPlanner::crop_zoom(crop), high_pass_rms(out), high_pass_rms(in));
+  CHECK_LT(worst_zoom, PathPlanner::crop_zoom(crop) + 1e-9);
+  CHECK_LT(1.2 * half_margin_turn, largest_turn);
+  CHECK_LT(high_pass_rms(out), 0.1 * high_pass_rms(in));
+}
+
+TEST(the_window_zooms_into_a_stretch_of_shake_and_keeps_the_frame_elsewhere) {
+  // 4 s calm (0.5 px), 3 s of 25 px sway at 1.5 Hz, 4 s calm, planned 2 s
+  // ahead with border=zoom: no frame shows a border (needed_zoom), the
+  // zoom is at most the crop's, rises before the sway comes, keeps nearly
+  // the whole frame where it is calm and does not follow the sway.
+  const int frames = 330, width = 640, height = 360;
+  auto camera = [](int i) {
+    const double t = i / 30.0;
+    const double a = (t >= 4.0 && t < 7.0) ? 25.0 : 0.5;
+    return a * std::sin(2 * kPi * 1.5 * t);
+  };
+  std::vector<Similarity> motions(frames);
+  for (int i = 1; i < frames; ++i) motions[i].dx = camera(i) - camera(i - 1);
+  StabilizerSettings s;
+  s.smoother = Smoother::kPlan;
+  s.window = 121;
+  s.border = BorderMode::kZoom;
+  Stabilizer stab(width, height, s,
+                  std::make_unique<ScriptedEstimator>(std::move(motions)));
+  static const cv::Mat frame(36, 64, CV_8U, cv::Scalar(0));
+  std::vector<FrameResult> out;
+  for (int i = 0; i < frames; ++i) {
+    stab.push({frame, PixelOrder::kGray}, i / 30.0);
+    while (auto r = stab.pop()) out.push_back(*r);
+  }
+  while (auto r = stab.pop(true)) out.push_back(*r);
+  CHECK(out.size() == static_cast<size_t>(frames));
+  const double ceiling = PathPlanner::crop_zoom(s.crop);
+  double worst_step = 0.0, calm_zoom = 1.0;
+  std::vector<double> sway_zoom, sway_need;
+  for (size_t i = 0; i < out.size(); ++i) {
+    const double z = out[i].zoom;
+    const double need = needed_zoom(out[i].correction, width, height, ceiling);
+    CHECK(z >= need - 1e-9);
+    CHECK_LT(z, ceiling + 1e-9);
+    if (i > 0) worst_step = std::max(worst_step, std::fabs(z - out[i - 1].zoom));
+    if (i >= 30 && i < 60) calm_zoom = std::max(calm_zoom, z);
+    if (i >= 120 && i < 210) {
+      sway_zoom.push_back(100.0 * std::log(z));
+      sway_need.push_back(100.0 * std::log(need));
+    }
+  }
+  const double at_sway = out[120].zoom, before = out[105].zoom;
+  // The breathing measure, RMS about the 1 s moving average (% of the
+  // zoom), sees what each frame's correction alone would ask for.
+  const double breathing = rms_about_second_average(sway_zoom);
+  const double needs_breathing = rms_about_second_average(sway_need);
+  std::printf("  zoom: calm %.4f, 0.5 s before the sway %.4f, as it starts %.4f, "
+              "largest step %.5f, breathing in the sway %.4f%% (the needs' %.4f%%)\n",
+              calm_zoom, before, at_sway, worst_step, breathing, needs_breathing);
+  CHECK_LT(calm_zoom, 1.02);
+  CHECK_LT(1.0 + 0.5 * (at_sway - 1.0), before);  // rising ahead of the sway
+  CHECK_LT(1.05, at_sway);
+  CHECK_LT(worst_step, 0.005);
+  CHECK_LT(0.5, needs_breathing);
+  CHECK_LT(breathing, 0.05);
 }
 
 TEST_MAIN()
