@@ -13,5 +13,9 @@ endif
 warp_benchmark = executable('stableflow-warp-benchmark', 'warp_benchmark.cpp',
   dependencies : stableflow_core_dep)
 # The path planner's solve per frame on a measured path (docs/algorithm.md).
+# With COIN-OR CLP (coinor-libclp-dev) it also times CLP on the same
+# programmes: the comparison behind the solver's choice.
+clp_dep = dependency('clp', required : false)
 plan_benchmark = executable('stableflow-plan-benchmark', 'plan_benchmark.cpp',
-  dependencies : stableflow_core_dep)
+  dependencies : [stableflow_core_dep, clp_dep],
+  cpp_args : clp_dep.found() ? ['-DHAVE_CLP'] : [])

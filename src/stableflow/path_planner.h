@@ -47,6 +47,8 @@ class StackedObjective {
   // positive definite.
   bool build(const std::vector<AxisObjective>& axes, QuadraticProgram& qp,
              Eigen::VectorXd& linear);
+  // The Hessian's entries of the last build (duplicates add up).
+  const std::vector<Eigen::Triplet<double>>& hessian() const { return triplets_; }
 
  private:
   std::vector<double> key_, key_scratch_;
@@ -143,6 +145,14 @@ class PathPlanner {
   int steps() const { return steps_; }
   size_t active_rows() const { return qp_.active().size(); }
   int passes() const { return passes_; }
+  // The last pass's programme, for benchmarks against other solvers:
+  // minimise 1/2 x^T H x - linear^T x subject to rows, x = (x, y, turn).
+  const std::vector<Eigen::Triplet<double>>& last_hessian() const {
+    return objective_.hessian();
+  }
+  const Eigen::VectorXd& last_linear() const { return linear_; }
+  const std::vector<SparseRow>& last_rows() const { return rows_; }
+  const Eigen::VectorXd& last_solution() const { return x_; }
 
   // Per frame: 8 corner rows and 2 of the turn's cap.
   static constexpr int kRowsPerFrame = 10;
