@@ -155,6 +155,33 @@ class Measures(unittest.TestCase):
             self.assertAlmostEqual(share, truth, delta=0.004,
                                    msg=f"shift {dx},{dy} turn {deg} zoom {zoom}")
 
+    def test_zoom_breathing_is_the_zoom_about_its_own_second(self):
+        # Output frames zoomed about the centre by a known series over a
+        # panning input: the oracle is the series' own RMS about its centred
+        # 1 s mean, the registration's noise (under 0.1%, docs/metrics.md)
+        # added in quadrature.
+        w, h, fps, n = 320, 240, 30, 90
+        c = ((w - 1) / 2, (h - 1) / 2)
+        inputs = [shifted(self.scene, 0.7 * i - 30, 0.2 * i) for i in range(n)]
+        t = np.arange(n) / fps
+        for label, zooms in (("constant", np.full(n, 1.1)),
+                             ("1.5 Hz", 1.1 * np.exp(0.01 * np.sin(2 * np.pi * 1.5 * t)))):
+            outputs = []
+            for frame, z in zip(inputs, zooms):
+                m = cv2.getRotationMatrix2D(c, 0.0, float(z))
+                outputs.append(cv2.warpAffine(frame, m, (w, h),
+                                              borderMode=cv2.BORDER_REFLECT))
+            reg = sfeval.Registrar((w, h))
+            for i, f in enumerate(inputs):
+                reg.features(("in", i), f)
+            found = sfeval.zoom_breathing(inputs, outputs, n, reg, fps)
+            logs = 100 * np.log(zooms)
+            high = logs - sfeval.moving_average(logs, fps // 2)
+            truth = float(np.sqrt(np.mean(high[fps // 2:n - fps // 2] ** 2)))
+            self.assertLess(found, math.hypot(truth, 0.1) + 0.02, msg=label)
+            self.assertGreater(found, truth - 0.02, msg=label)
+        self.assertGreater(truth, 0.5)  # the oscillating case breathes
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
