@@ -9,7 +9,8 @@
 // path is scaled to --width x --height (the shifts by the ratio of widths),
 // and planned frame by frame as the stabilizer does at --lookahead seconds
 // (under 1.25 s the camera is taken to stay where the newest frame has it
-// up to 1.25 s ahead, as live).  Prints the wall time of each plan (median,
+// up to 1.25 s ahead, as live; on a file the window's size is planned
+// too, as with border=fill).  Prints the wall time of each plan (median,
 // mean, 99th percentile, largest), the solver's steps, the rows active at
 // the solution and the linearisation passes.  --clp also solves each
 // frame's last programme with COIN-OR CLP (its primal simplex for
@@ -166,6 +167,8 @@ int main(int argc, char** argv) {
   s.crop = num("--crop", 0.2);
   s.cutoff_hz = 0.25;
   s.max_angle = 45.0 * kPi / 180.0;
+  // As the element at border=fill: the window's size planned on a file.
+  s.plan_zoom = predicted == 0;
 
   const bool clp = opt.count("--clp") > 0;
   std::vector<double> ms, steps, active, passes, clp_ms, clp_difference,

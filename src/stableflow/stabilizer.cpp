@@ -195,7 +195,7 @@ PlannerSettings Stabilizer::planner_settings(double measured_rate_hz) const {
   p.crop = settings_.crop;
   p.cutoff_hz = settings_.cutoff_hz;
   p.max_angle = limits().angle;
-  // Live with kFill the zoom is fixed (see plan_frame).
+  // Live with kFill the zoom is not planned but held (see plan_frame).
   p.plan_zoom = settings_.border == BorderMode::kZoom ||
                 (settings_.border == BorderMode::kFill &&
                  predicted_frames(measured_rate_hz) == 0);
