@@ -263,12 +263,13 @@ std::vector<double> planned_output(double (*path)(double), int frames,
   return out;
 }
 
-// RMS of a path minus its centred 1 s moving average, its first and last
-// second left out.
-double high_pass_rms(const std::vector<double>& v) {
+// RMS of a path minus its centred 1 s moving average (30 fps), its first
+// and last `left_out` frames left out (at least the average's half).
+double high_pass_rms(const std::vector<double>& v, size_t left_out = 30) {
   double sum = 0.0;
   int count = 0;
-  for (size_t i = 30; i + 30 < v.size(); ++i) {
+  const size_t edge = std::max<size_t>(left_out, 15);
+  for (size_t i = edge; i + edge < v.size(); ++i) {
     double mean = 0.0;
     for (size_t j = i - 15; j <= i + 15; ++j) mean += v[j];
     mean /= 31.0;
@@ -280,21 +281,6 @@ double high_pass_rms(const std::vector<double>& v) {
 
 double walking_sway(double t) { return 6.0 * std::sin(2 * kPi * 1.1 * t); }
 double pan_with_sway(double t) { return 40.0 * t + walking_sway(t); }
-
-// RMS of a series minus its centred 1 s moving average, where that
-// average is whole (30 fps).
-double rms_about_second_average(const std::vector<double>& v) {
-  double sum = 0.0;
-  int count = 0;
-  for (size_t i = 15; i + 15 < v.size(); ++i) {
-    double mean = 0.0;
-    for (size_t j = i - 15; j <= i + 15; ++j) mean += v[j];
-    mean /= 31.0;
-    sum += (v[i] - mean) * (v[i] - mean);
-    ++count;
-  }
-  return std::sqrt(sum / std::max(count, 1));
-}
 
 }  // namespace
 
@@ -438,8 +424,8 @@ TEST(the_window_zooms_into_a_stretch_of_shake_and_keeps_the_frame_elsewhere) {
   const double at_sway = out[120].zoom, before = out[105].zoom;
   // The breathing measure, RMS about the 1 s moving average (% of the
   // zoom), sees what each frame's correction alone would ask for.
-  const double breathing = rms_about_second_average(sway_zoom);
-  const double needs_breathing = rms_about_second_average(sway_need);
+  const double breathing = high_pass_rms(sway_zoom, 15);
+  const double needs_breathing = high_pass_rms(sway_need, 15);
   std::printf("  zoom: calm %.4f, 0.5 s before the sway %.4f, as it starts %.4f, "
               "largest step %.5f, breathing in the sway %.4f%% (the needs' %.4f%%)\n",
               calm_zoom, before, at_sway, worst_step, breathing, needs_breathing);
