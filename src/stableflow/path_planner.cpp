@@ -299,6 +299,7 @@ const std::vector<Similarity>& PathPlanner::plan(
   plan_ = measured;  // the scale axis (and any axis not planned) as measured
   kept_.assign(n, 1.0 - std::clamp(settings.crop, 0.0, 0.5));
   steps_ = passes_ = 0;
+  solved_ = false;
   if (n == 0) return plan_;
 
   // The objective: x, y and the turn towards the measured path.
@@ -347,6 +348,7 @@ const std::vector<Similarity>& PathPlanner::plan(
     if (worst <= kOverflowTolerance) break;
   }
   passes_ = std::min(passes_, kMaxPasses);
+  solved_ = solved;
   if (solved) {
     warm_ = qp_.active();
   } else {

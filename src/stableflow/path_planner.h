@@ -66,7 +66,7 @@ class AxisPlanner {
  public:
   struct Problem {
     const double* measured = nullptr;  // P_0 .. P_{n-1}
-    const double* lo = nullptr;        // bounds on F_j - P_j (lo_j <= 0 <= hi_j)
+    const double* lo = nullptr;        // bounds on F_j - P_j (lo_j <= hi_j)
     const double* hi = nullptr;
     size_t count = 0;
     double past[2] = {0.0, 0.0};
@@ -90,7 +90,7 @@ class AxisPlanner {
 struct PlannerSettings {
   double crop = 0.15;       // the most of the width and height given up
   double cutoff_hz = 0.25;  // motion slower than this is followed
-  double max_angle = 0.0;   // radians: the user's cap on the turn; 0 = none
+  double max_angle = 0.0;   // radians: the user's cap on the turn; 0 = no turn
   // Plans the crop window's size too, frame by frame between 1 - crop and
   // the whole frame, once the path is planned with the window at 1 - crop:
   // the largest window each frame's correction allows is a bound, and the
@@ -145,6 +145,9 @@ class PathPlanner {
   int steps() const { return steps_; }
   size_t active_rows() const { return qp_.active().size(); }
   int passes() const { return passes_; }
+  // Whether the last plan's programme was solved (else its last iterate,
+  // scaled inside, was used).
+  bool solved() const { return solved_; }
   // The last pass's programme, for benchmarks against other solvers:
   // minimise 1/2 x^T H x - linear^T x subject to rows, x = (x, y, turn).
   const std::vector<Eigen::Triplet<double>>& last_hessian() const {
@@ -186,6 +189,7 @@ class PathPlanner {
   std::vector<Similarity> plan_;
   std::vector<double> kept_;
   int steps_ = 0, passes_ = 0;
+  bool solved_ = false;
 };
 
 }  // namespace stableflow

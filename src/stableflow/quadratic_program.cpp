@@ -1,5 +1,6 @@
 #include "quadratic_program.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -108,8 +109,10 @@ bool QuadraticProgram::factor_schur() {
   if (active_.empty()) return true;
   schur_ldlt_.compute(schur_);
   if (schur_ldlt_.info() != Eigen::Success) return false;
-  const Eigen::VectorXd d = schur_ldlt_.vectorD();
-  return d.minCoeff() > kDependent * std::max(1.0, d.maxCoeff());
+  // Relative, as the test for a dependent row is: a corner row's entries
+  // scale with the turn's weight and can be far below 1.
+  const auto& d = schur_ldlt_.vectorD();
+  return d.minCoeff() > kDependent * d.maxCoeff();
 }
 
 void QuadraticProgram::update_x() {
@@ -204,8 +207,10 @@ QuadraticProgram::Status QuadraticProgram::solve(
       double dual_step = kInfinity;
       size_t drop = 0;
       for (size_t a = 0; a < k; ++a) {
-        if (r[a] > 0.0 && multiplier_[a] / r[a] < dual_step) {
-          dual_step = multiplier_[a] / r[a];
+        // A multiplier rounded below zero gives no negative step.
+        const double step = std::max(0.0, multiplier_[a]) / r[a];
+        if (r[a] > 0.0 && step < dual_step) {
+          dual_step = step;
           drop = a;
         }
       }

@@ -437,4 +437,41 @@ TEST(the_window_zooms_into_a_stretch_of_shake_and_keeps_the_frame_elsewhere) {
   CHECK_LT(breathing, 0.05);
 }
 
+TEST(a_large_frame_with_a_small_crop_is_solved_every_frame) {
+  // At 1920x1080 the turn's weight is about 4e5 and the corner rows' Schur
+  // entries fall to 1e-11: the solver must judge dependence relative to
+  // them, not to 1.  8 degrees of roll and 80 px of shake at crops of
+  // 0.1, 0.05 and 0.02: every frame solved, every corner inside.
+  const int width = 1920, height = 1080;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> px(0.0, 40.0), rad(0.0, 0.03);
+  std::vector<Similarity> measured(200);
+  for (size_t i = 0; i < measured.size(); ++i) {
+    measured[i].dx = px(rng) + 80.0 * std::sin(i / 7.0);
+    measured[i].dy = px(rng);
+    measured[i].angle = rad(rng) + 0.14 * std::sin(i / 11.0);
+  }
+  for (double crop : {0.1, 0.05, 0.02}) {
+    PathPlanner planner(width, height);
+    PlannerSettings s;
+    s.crop = crop;
+    s.max_angle = kPi / 4;
+    std::vector<Similarity> past;
+    int unsolved = 0;
+    double worst = 1.0;
+    for (size_t i = 0; i + 61 <= measured.size(); ++i) {
+      const std::vector<Similarity> window(measured.begin() + i,
+                                           measured.begin() + i + 61);
+      const Similarity f = planner.plan(window, past, 30.0, s)[0];
+      unsolved += planner.solved() ? 0 : 1;
+      past.push_back(f);
+      worst = std::max(worst, needed_zoom(f - window[0], width, height, 10.0));
+    }
+    std::printf("  crop %.2f: %d plans not solved, zoom needed %.4f of %.4f\n",
+                crop, unsolved, worst, PathPlanner::crop_zoom(crop));
+    CHECK(unsolved == 0);
+    CHECK_LT(worst, PathPlanner::crop_zoom(crop) + 1e-9);
+  }
+}
+
 TEST_MAIN()
