@@ -48,7 +48,22 @@ void SparseRow::normalize() {
 }
 
 bool QuadraticProgram::set_hessian(const Eigen::SparseMatrix<double>& h) {
-  ldlt_.compute(h);
+  // The same pattern with other values (a new frame rate's weights) needs
+  // only the numeric factorization.
+  const bool same_pattern =
+      factored_ && h.isCompressed() && h.rows() == pattern_rows_ &&
+      pattern_outer_.size() == static_cast<size_t>(h.outerSize() + 1) &&
+      std::equal(pattern_outer_.begin(), pattern_outer_.end(), h.outerIndexPtr()) &&
+      pattern_inner_.size() == static_cast<size_t>(h.nonZeros()) &&
+      std::equal(pattern_inner_.begin(), pattern_inner_.end(), h.innerIndexPtr());
+  if (same_pattern) {
+    ldlt_.factorize(h);
+  } else {
+    ldlt_.compute(h);
+    pattern_rows_ = h.rows();
+    pattern_outer_.assign(h.outerIndexPtr(), h.outerIndexPtr() + h.outerSize() + 1);
+    pattern_inner_.assign(h.innerIndexPtr(), h.innerIndexPtr() + h.nonZeros());
+  }
   factored_ = ldlt_.info() == Eigen::Success &&
               (ldlt_.vectorD().array() > 0.0).all();
   n_ = factored_ ? h.rows() : 0;

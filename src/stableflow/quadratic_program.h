@@ -70,6 +70,9 @@ class QuadraticProgram {
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
   bool factored_ = false;
   Eigen::Index n_ = 0;
+  // The sparsity pattern last analysed.
+  Eigen::Index pattern_rows_ = -1;
+  std::vector<int> pattern_outer_, pattern_inner_;
 
   Eigen::VectorXd unconstrained_, x_;
   std::vector<int> active_;
