@@ -47,7 +47,7 @@ class StackedObjective {
   // positive definite.
   bool build(const std::vector<AxisObjective>& axes, QuadraticProgram& qp,
              Eigen::VectorXd& linear);
-  // The Hessian's entries of the last build (duplicates add up).
+  // The Hessian's entries of the last build (repeated entries add up).
   const std::vector<Eigen::Triplet<double>>& hessian() const { return triplets_; }
 
  private:
