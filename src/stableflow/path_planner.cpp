@@ -41,11 +41,11 @@ double planner_alpha(double cutoff_hz, double rate_hz) {
 }
 
 void add_axis_objective(const AxisObjective& a, int offset,
-                        std::vector<Eigen::Triplet<double>>& hessian,
+                        std::vector<Eigen::Triplet<double>>* hessian,
                         Eigen::VectorXd& linear) {
   const long n = static_cast<long>(a.count);
   for (long i = 0; i < n; ++i) {
-    hessian.emplace_back(offset + i, offset + i, a.weight);
+    if (hessian) hessian->emplace_back(offset + i, offset + i, a.weight);
     linear[offset + i] += a.weight * a.measured[i];
   }
   // Each second difference over extended frames e - 2, e - 1, e, where
@@ -62,11 +62,11 @@ void add_axis_objective(const AxisObjective& a, int offset,
       const long qi = e - 2 + t - past;
       if (qi < 0) continue;
       linear[offset + qi] -= w * kStencil[t] * fixed;
-      for (int u = 0; u < 3; ++u) {
+      for (int u = 0; hessian && u < 3; ++u) {
         const long qj = e - 2 + u - past;
         if (qj < 0) continue;
-        hessian.emplace_back(offset + qi, offset + qj,
-                             w * kStencil[t] * kStencil[u]);
+        hessian->emplace_back(offset + qi, offset + qj,
+                              w * kStencil[t] * kStencil[u]);
       }
     }
   }
@@ -98,14 +98,16 @@ bool StackedObjective::build(const std::vector<AxisObjective>& axes,
                         {double(a.count), double(a.past_count), a.alpha, a.weight});
     total += a.count;
   }
-  linear = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(total));
-  triplets_.clear();
+  linear.setZero(static_cast<Eigen::Index>(total));
+  // The Hessian's entries only when it is to be factored again.
+  const bool factored = qp.has_hessian() && key_scratch_ == key_;
+  if (!factored) triplets_.clear();
   int offset = 0;
   for (const AxisObjective& a : axes) {
-    add_axis_objective(a, offset, triplets_, linear);
+    add_axis_objective(a, offset, factored ? nullptr : &triplets_, linear);
     offset += static_cast<int>(a.count);
   }
-  if (qp.has_hessian() && key_scratch_ == key_) return true;
+  if (factored) return true;
   Eigen::SparseMatrix<double> h(total, total);
   h.setFromTriplets(triplets_.begin(), triplets_.end());
   key_ = key_scratch_;
@@ -125,7 +127,8 @@ int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
   o.past[1] = p.past[1];
   o.past_count = p.past_count;
   o.alpha = p.alpha;
-  if (!objective_.build({o}, qp_, linear_)) {
+  axes_.assign(1, o);
+  if (!objective_.build(axes_, qp_, linear_)) {
     out.assign(p.measured, p.measured + n);
     return 0;
   }
@@ -138,9 +141,9 @@ int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
     lower.add(static_cast<int>(j), -1.0);
     lower.bound = -(p.measured[j] + p.lo[j]);
   }
-  std::vector<int> warm;
-  shift_warm_start(warm_, 2, rows_.size(), warm);
-  const QuadraticProgram::Status status = qp_.solve(linear_, rows_, x_, warm);
+  shift_warm_start(warm_, 2, rows_.size(), warm_next_);
+  const QuadraticProgram::Status status =
+      qp_.solve(linear_, rows_, x_, warm_next_);
   // Not solved (never seen in the tests; a guard): the last iterate,
   // brought inside the bounds, is still a valid path.
   for (size_t j = 0; j < n; ++j)
@@ -150,8 +153,10 @@ int AxisPlanner::plan(const Problem& p, std::vector<double>& out) {
     for (int r : qp_.active())
       out[r / 2] = r % 2 == 0 ? p.measured[r / 2] + p.hi[r / 2]
                               : p.measured[r / 2] + p.lo[r / 2];
-  warm_ = status == QuadraticProgram::Status::kSolved ? qp_.active()
-                                                       : std::vector<int>();
+  if (status == QuadraticProgram::Status::kSolved)
+    warm_ = qp_.active();
+  else
+    warm_.clear();
   return qp_.steps();
 }
 
@@ -323,17 +328,17 @@ const std::vector<Similarity>& PathPlanner::plan(
   // The reference each frame is linearised about: the last plan's
   // correction of the same frame (one on), the newest frames the last one's.
   if (reference_.empty()) reference_.assign(1, Similarity());
-  std::vector<Similarity> shifted(n);
+  shifted_.resize(n);
   for (size_t j = 0; j < n; ++j)
-    shifted[j] = reference_[std::min(j + 1, reference_.size() - 1)];
-  reference_.swap(shifted);
+    shifted_[j] = reference_[std::min(j + 1, reference_.size() - 1)];
+  reference_.swap(shifted_);
 
-  std::vector<int> warm;
-  shift_warm_start(warm_, kRowsPerFrame, n * kRowsPerFrame, warm);
+  shift_warm_start(warm_, kRowsPerFrame, n * kRowsPerFrame, warm_next_);
   bool solved = false;
   for (passes_ = 1; passes_ <= kMaxPasses; ++passes_) {
     build_rows(measured, settings);
-    const QuadraticProgram::Status status = qp_.solve(linear_, rows_, x_, warm);
+    const QuadraticProgram::Status status =
+        qp_.solve(linear_, rows_, x_, warm_next_);
     steps_ += qp_.steps();
     solved = status == QuadraticProgram::Status::kSolved;
     read_solution(measured);
@@ -344,7 +349,7 @@ const std::vector<Similarity>& PathPlanner::plan(
       reference_[j].log_scale = 0.0;
       worst = std::max(worst, corner_overflow(reference_[j], kept_[j]));
     }
-    warm = qp_.active();
+    warm_next_ = qp_.active();
     if (worst <= kOverflowTolerance) break;
   }
   passes_ = std::min(passes_, kMaxPasses);

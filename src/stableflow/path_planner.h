@@ -34,8 +34,9 @@ struct AxisObjective {
   double alpha = 0.0;
   double weight = 1.0;
 };
+// `hessian` may be null when only the linear term is wanted.
 void add_axis_objective(const AxisObjective& axis, int offset,
-                        std::vector<Eigen::Triplet<double>>& hessian,
+                        std::vector<Eigen::Triplet<double>>* hessian,
                         Eigen::VectorXd& linear);
 
 // Several axes' objectives side by side (each at the next variables), the
@@ -82,8 +83,9 @@ class AxisPlanner {
  private:
   QuadraticProgram qp_;
   StackedObjective objective_;
+  std::vector<AxisObjective> axes_;
   std::vector<SparseRow> rows_;
-  std::vector<int> warm_;
+  std::vector<int> warm_, warm_next_;
   Eigen::VectorXd linear_, x_;
 };
 
@@ -177,10 +179,10 @@ class PathPlanner {
   StackedObjective objective_;
   std::vector<AxisObjective> axes_;
   std::vector<SparseRow> rows_;
-  std::vector<int> warm_;
+  std::vector<int> warm_, warm_next_;
   // Each frame's correction about which its corners are linearised: the
   // last plan's, one frame on.
-  std::vector<Similarity> reference_;
+  std::vector<Similarity> reference_, shifted_;
   AxisPlanner window_size_;
   std::vector<double> kept_shown_;  // the window's size of the last frames shown
   std::vector<double> ones_, size_lo_, size_hi_;

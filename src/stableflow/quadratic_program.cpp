@@ -70,11 +70,12 @@ bool QuadraticProgram::set_hessian(const Eigen::SparseMatrix<double>& h) {
   return factored_;
 }
 
-void QuadraticProgram::solve_h(const SparseRow& row,
-                               Eigen::VectorXd& out) const {
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(n_);
-  for (int k = 0; k < row.terms; ++k) g[row.index[k]] = row.value[k];
-  out = ldlt_.solve(g);
+void QuadraticProgram::solve_h(const SparseRow& row, Eigen::VectorXd& out) {
+  // g_ is kept at zero between calls: only the row's few entries are set.
+  if (g_.size() != n_) g_.setZero(n_);
+  for (int k = 0; k < row.terms; ++k) g_[row.index[k]] += row.value[k];
+  out = ldlt_.solve(g_);
+  for (int k = 0; k < row.terms; ++k) g_[row.index[k]] = 0.0;
 }
 
 void QuadraticProgram::clear_active() {
@@ -170,11 +171,8 @@ QuadraticProgram::Status QuadraticProgram::solve(
     Eigen::VectorXd& x, const std::vector<int>& warm) {
   steps_ = 0;
   if (!factored_ || b.size() != n_) return Status::kNoHessian;
+  clear_active();
   is_active_.assign(rows.size(), 0);
-  active_.clear();
-  multiplier_.clear();
-  y_.clear();
-  schur_.resize(0, 0);
   unconstrained_ = ldlt_.solve(b);
   if (!start_from(rows, warm)) {
     clear_active();

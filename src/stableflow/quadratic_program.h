@@ -64,7 +64,7 @@ class QuadraticProgram {
   // Starts from `warm` as equalities; false if they are not independent.
   bool start_from(const std::vector<SparseRow>& rows,
                   const std::vector<int>& warm);
-  void solve_h(const SparseRow& row, Eigen::VectorXd& out) const;
+  void solve_h(const SparseRow& row, Eigen::VectorXd& out);
   void update_x();
 
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
@@ -74,7 +74,7 @@ class QuadraticProgram {
   Eigen::Index pattern_rows_ = -1;
   std::vector<int> pattern_outer_, pattern_inner_;
 
-  Eigen::VectorXd unconstrained_, x_;
+  Eigen::VectorXd unconstrained_, x_, g_;
   std::vector<int> active_;
   std::vector<double> multiplier_;
   std::vector<Eigen::VectorXd> y_;  // H^-1 g of each active row
