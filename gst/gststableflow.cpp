@@ -107,6 +107,7 @@ enum
   PROP_LOOKAHEAD,
   PROP_CROP,
   PROP_CUTOFF,
+  PROP_FILL_ALLOWANCE,
   PROP_WARP,
 };
 
@@ -157,6 +158,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_LOOKAHEAD -1.0
 #define DEFAULT_CROP kDefaults.crop
 #define DEFAULT_CUTOFF kDefaults.cutoff_hz
+#define DEFAULT_FILL_ALLOWANCE kDefaults.fill_allowance
 #define DEFAULT_WARP GST_STABLEFLOW_WARP_PIXELS
 
 #define MIN_K 0.01
@@ -273,6 +275,7 @@ struct _GstStableflow
   gdouble lookahead;
   gdouble crop;
   gdouble cutoff;
+  gdouble fill_allowance;
   GstStableflowWarp warp;
 
   GstStableflowState *state;
@@ -529,6 +532,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   s.smoother = self->state->smoother;
   s.crop = self->crop;
   s.cutoff_hz = self->cutoff;
+  s.fill_allowance = self->fill_allowance;
   s.sigma = self->sigma;
   switch (self->border) {
     case GST_STABLEFLOW_BORDER_BLACK:
@@ -1270,6 +1274,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_CUTOFF:
       self->cutoff = g_value_get_double (value);
       break;
+    case PROP_FILL_ALLOWANCE:
+      self->fill_allowance = g_value_get_double (value);
+      break;
     case PROP_WARP:
       self->warp = (GstStableflowWarp) g_value_get_enum (value);
       break;
@@ -1347,6 +1354,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_CUTOFF:
       g_value_set_double (value, self->cutoff);
+      break;
+    case PROP_FILL_ALLOWANCE:
+      g_value_set_double (value, self->fill_allowance);
       break;
     case PROP_WARP:
       g_value_set_enum (value, self->warp);
@@ -1448,6 +1458,13 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "intended and followed (smoother=plan). Lower holds the view "
           "stiller and needs more look-ahead and crop", 0.02, 5.0,
           DEFAULT_CUTOFF, playing));
+  g_object_class_install_property (gobject_class, PROP_FILL_ALLOWANCE,
+      g_param_spec_double ("fill-allowance", "Fill allowance",
+          "How far the crop window's corners may leave the frame, as a share "
+          "of its width, on the frames where the plan finds it worth it (the "
+          "peaks of a roll); what they uncover is filled from earlier frames "
+          "(smoother=plan, border=fill). 0: every corner stays inside",
+          0.0, 0.1, DEFAULT_FILL_ALLOWANCE, playing));
   g_object_class_install_property (gobject_class, PROP_WINDOW,
       g_param_spec_int ("window", "Window",
           "Expert override of lookahead, in frames (odd; an even value is "
@@ -1569,6 +1586,7 @@ gst_stableflow_init (GstStableflow * self)
   self->lookahead = DEFAULT_LOOKAHEAD;
   self->crop = DEFAULT_CROP;
   self->cutoff = DEFAULT_CUTOFF;
+  self->fill_allowance = DEFAULT_FILL_ALLOWANCE;
   self->warp = DEFAULT_WARP;
   self->sigma = DEFAULT_SIGMA;
   self->border = DEFAULT_BORDER;

@@ -19,6 +19,12 @@ constexpr double kStencil[3] = {1.0, -2.0, 1.0};
 constexpr double kCornerSafety = 0.01;
 // A corner this far outside (px) after a pass asks for another.
 constexpr double kOverflowTolerance = 0.05;
+// The curvature of the overflow's price: a pixel of overflow squared costs
+// what a pixel of the path's departure from the measured one does.  Much
+// flatter (0.01) leaves the dual steps' dependence tests, which are
+// relative, unable to tell the turn's small Schur entries from nothing:
+// the solves at a roll's peaks fail (seen in test_planner).
+constexpr double kFillCurvature = 1.0;
 
 enum Axis { kX = 0, kY = 1, kTurn = 2, kAxes = 3 };
 
@@ -200,13 +206,16 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
   const double crop = std::clamp(s.crop, 0.0, 0.5), kept = 1.0 - crop;
   const double bound_x = hw - kCornerSafety * hw * crop;
   const double bound_y = hh - kCornerSafety * hh * crop;
-  rows_.assign(n * kRowsPerFrame, SparseRow());
+  const double allowance = allowance_px(s);
+  const bool fills = allowance > 0.0;
+  rows_.assign(n * rows_per_frame_, SparseRow());
   for (size_t j = 0; j < n; ++j) {
     const Similarity& m = measured[j];
     const Similarity& c0 = reference_[j];
     const double cs = std::cos(c0.angle), sn = std::sin(c0.angle);
     const int fx = static_cast<int>(j), fy = in + fx, ft = 2 * in + fx;
-    SparseRow* row = &rows_[j * kRowsPerFrame];
+    const int fo = 3 * in + fx;  // the frame's overflow, with an allowance
+    SparseRow* row = &rows_[j * rows_per_frame_];
     for (double sx : {-1.0, 1.0}) {
       for (double sy : {-1.0, 1.0}) {
         // The corner's source p = R(-turn) (w - shift) at the reference,
@@ -222,6 +231,7 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
         rx.add(ft, sx * py);
         rx.add(fx, -sx * cs);
         rx.add(fy, -sx * sn);
+        if (fills) rx.add(fo, -1.0);
         rx.bound = bound_x - sx * (px - py * turn0 + cs * (c0.dx + m.dx) +
                                    sn * (c0.dy + m.dy));
         rx.normalize();
@@ -229,6 +239,7 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
         ry.add(ft, -sy * px);
         ry.add(fx, sy * sn);
         ry.add(fy, -sy * cs);
+        if (fills) ry.add(fo, -1.0);
         ry.bound = bound_y - sy * (py + px * turn0 - sn * (c0.dx + m.dx) +
                                    cs * (c0.dy + m.dy));
         ry.normalize();
@@ -242,7 +253,19 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
     SparseRow& down = *row++;
     down.add(ft, -1.0);
     down.bound = cap - m.angle;
+    if (!fills) continue;
+    // 0 <= overflow <= the allowance.
+    SparseRow& most = *row++;
+    most.add(fo, 1.0);
+    most.bound = allowance;
+    SparseRow& least = *row++;
+    least.add(fo, -1.0);
+    least.bound = 0.0;
   }
+}
+
+double PathPlanner::allowance_px(const PlannerSettings& s) const {
+  return std::clamp(s.fill_allowance, 0.0, 0.5) * width_;
 }
 
 void PathPlanner::read_solution(const std::vector<Similarity>& measured) {
@@ -252,16 +275,20 @@ void PathPlanner::read_solution(const std::vector<Similarity>& measured) {
     plan_[j].dy = x_[n + j];
     plan_[j].angle = x_[2 * n + j];
   }
+  overflow_.assign(n, 0.0);
+  if (rows_per_frame_ == kFillRowsPerFrame)
+    for (size_t j = 0; j < n; ++j) overflow_[j] = std::max(0.0, x_[3 * n + j]);
 }
 
-void PathPlanner::scale_inside(const std::vector<Similarity>& measured) {
+void PathPlanner::scale_inside(const std::vector<Similarity>& measured,
+                               double allowance) {
   for (size_t j = 0; j < measured.size(); ++j) {
     const Similarity c = plan_[j] - measured[j];
-    if (corner_overflow(c, kept_[j]) <= 0.0) continue;
+    if (corner_overflow(c, kept_[j]) <= allowance) continue;
     double lo = 0.0, hi = 1.0;  // none is inside; all of it is not
     for (int it = 0; it < 30; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (corner_overflow(c * mid, kept_[j]) <= 0.0 ? lo : hi) = mid;
+      (corner_overflow(c * mid, kept_[j]) <= allowance ? lo : hi) = mid;
     }
     plan_[j] = measured[j] + c * lo;
     plan_[j].log_scale = measured[j].log_scale;
@@ -303,13 +330,21 @@ const std::vector<Similarity>& PathPlanner::plan(
   const size_t n = measured.size();
   plan_ = measured;  // the scale axis (and any axis not planned) as measured
   kept_.assign(n, 1.0 - std::clamp(settings.crop, 0.0, 0.5));
+  overflow_.assign(n, 0.0);
   steps_ = passes_ = 0;
   solved_ = false;
   if (n == 0) return plan_;
 
-  // The objective: x, y and the turn towards the measured path.
+  // The objective: x, y and the turn towards the measured path, and with a
+  // fill allowance each frame's overflow at its price.
+  const double allowance = allowance_px(settings);
+  const int rows_per_frame = allowance > 0.0 ? kFillRowsPerFrame : kRowsPerFrame;
+  if (rows_per_frame != rows_per_frame_) {
+    warm_.clear();  // its rows are numbered for the other layout
+    rows_per_frame_ = rows_per_frame;
+  }
   const int past_count = static_cast<int>(std::min<size_t>(past.size(), 2));
-  axes_.assign(3, AxisObjective());
+  axes_.assign(allowance > 0.0 ? 4 : 3, AxisObjective());
   for (int a = 0; a < 3; ++a) {
     double Similarity::*member = axis_member(a);
     axis_values_[a].resize(n);
@@ -323,6 +358,14 @@ const std::vector<Similarity>& PathPlanner::plan(
     o.alpha = planner_alpha(settings.cutoff_hz, rate_hz);
     o.weight = a == kTurn ? picture_weight() : 1.0;
   }
+  if (allowance > 0.0) {
+    // 1/2 kFillCurvature s^2 + kFillCost s.
+    AxisObjective& o = axes_[3];
+    fill_price_.assign(n, -kFillCost / kFillCurvature);
+    o.measured = fill_price_.data();
+    o.count = n;
+    o.weight = kFillCurvature;
+  }
   if (!objective_.build(axes_, qp_, linear_)) return plan_;
 
   // The reference each frame is linearised about: the last plan's
@@ -333,7 +376,7 @@ const std::vector<Similarity>& PathPlanner::plan(
     shifted_[j] = reference_[std::min(j + 1, reference_.size() - 1)];
   reference_.swap(shifted_);
 
-  shift_warm_start(warm_, kRowsPerFrame, n * kRowsPerFrame, warm_next_);
+  shift_warm_start(warm_, rows_per_frame_, n * rows_per_frame_, warm_next_);
   bool solved = false;
   for (passes_ = 1; passes_ <= kMaxPasses; ++passes_) {
     build_rows(measured, settings);
@@ -347,7 +390,8 @@ const std::vector<Similarity>& PathPlanner::plan(
     for (size_t j = 0; j < n; ++j) {
       reference_[j] = plan_[j] - measured[j];
       reference_[j].log_scale = 0.0;
-      worst = std::max(worst, corner_overflow(reference_[j], kept_[j]));
+      const double planned = overflow_[j];
+      worst = std::max(worst, corner_overflow(reference_[j], kept_[j]) - planned);
     }
     warm_next_ = qp_.active();
     if (worst <= kOverflowTolerance) break;
@@ -364,7 +408,7 @@ const std::vector<Similarity>& PathPlanner::plan(
     reference_.clear();
   }
   // The last pass may leave a corner a hair outside: bring it in exactly.
-  scale_inside(measured);
+  scale_inside(measured, allowance);
   if (settings.plan_zoom) plan_window_size(measured, rate_hz, settings);
   kept_shown_.push_back(kept_[0]);
   if (kept_shown_.size() > 2) kept_shown_.erase(kept_shown_.begin());

@@ -105,6 +105,13 @@ struct PlannerSettings {
   // 0.05 Hz: the zoom's breathing (its RMS about its own 1 s mean) on the
   // real clips at most 0.16%, at 0.1 Hz up to 0.24% (docs/algorithm.md).
   double zoom_cutoff_hz = 0.05;
+  // The farthest the crop window's corners may fall outside the frame, as a
+  // share of the width, for a border that fills what they uncover from
+  // earlier frames.  Each frame's overflow is an unknown of the plan, at
+  // kFillCost a pixel: it is spent where a frame's turn or shift needs it
+  // more (the peaks of a roll), not spread over every frame.  0: every
+  // corner inside.
+  double fill_allowance = 0.0;
 };
 
 // Plans the correction's turn and shifts as one quadratic programme over
@@ -151,7 +158,8 @@ class PathPlanner {
   // scaled inside, was used).
   bool solved() const { return solved_; }
   // The last pass's programme, for benchmarks against other solvers:
-  // minimise 1/2 x^T H x - linear^T x subject to rows, x = (x, y, turn).
+  // minimise 1/2 x^T H x - linear^T x subject to rows, x = (x, y, turn,
+  // and with a fill allowance each frame's overflow).
   const std::vector<Eigen::Triplet<double>>& last_hessian() const {
     return objective_.hessian();
   }
@@ -159,8 +167,19 @@ class PathPlanner {
   const std::vector<SparseRow>& last_rows() const { return rows_; }
   const Eigen::VectorXd& last_solution() const { return x_; }
 
-  // Per frame: 8 corner rows and 2 of the turn's cap.
+  // How far (px) each frame's corners may fall outside the frame in the
+  // last plan: the planned overflow, 0 without a fill allowance.
+  const std::vector<double>& overflow() const { return overflow_; }
+
+  // Per frame: 8 corner rows and 2 of the turn's cap; with a fill
+  // allowance, 2 more bounding the frame's overflow.
   static constexpr int kRowsPerFrame = 10;
+  static constexpr int kFillRowsPerFrame = 12;
+  // The objective's price of one pixel of a frame's overflow: a frame's
+  // corners leave the frame only where moving them in would cost the path
+  // more than this (the corner row's multiplier, in the data term's px^2
+  // per px).  Chosen on the real clips (docs/algorithm.md).
+  static constexpr double kFillCost = 40.0;
   static constexpr int kMaxPasses = 3;
 
  private:
@@ -170,9 +189,14 @@ class PathPlanner {
   void read_solution(const std::vector<Similarity>& measured);
   void plan_window_size(const std::vector<Similarity>& measured,
                         double rate_hz, const PlannerSettings& settings);
-  // Brings a frame whose corner is still outside inside: its correction
-  // scaled towards none (which is always inside) as far as it must be.
-  void scale_inside(const std::vector<Similarity>& measured);
+  // Brings a frame whose corner is still more than `allowance` px outside
+  // within it: its correction scaled towards none (which is always inside)
+  // as far as it must be.
+  void scale_inside(const std::vector<Similarity>& measured, double allowance);
+
+  // The allowance in px, and the rows per frame, of the plan being made.
+  double allowance_px(const PlannerSettings& settings) const;
+  int rows_per_frame_ = kRowsPerFrame;
 
   int width_, height_;
   QuadraticProgram qp_;
@@ -188,6 +212,7 @@ class PathPlanner {
   std::vector<double> ones_, size_lo_, size_hi_;
   Eigen::VectorXd linear_, x_;
   std::vector<double> axis_values_[3];
+  std::vector<double> fill_price_, overflow_;
   std::vector<Similarity> plan_;
   std::vector<double> kept_;
   int steps_ = 0, passes_ = 0;

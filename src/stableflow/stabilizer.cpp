@@ -195,6 +195,9 @@ PlannerSettings Stabilizer::planner_settings(double measured_rate_hz) const {
   p.crop = settings_.crop;
   p.cutoff_hz = settings_.cutoff_hz;
   p.max_angle = limits().angle;
+  // Only a border that fills what the corners uncover can allow them out.
+  p.fill_allowance =
+      settings_.border == BorderMode::kFill ? settings_.fill_allowance : 0.0;
   // Live with kFill the zoom is not planned but held (see plan_frame).
   p.plan_zoom = settings_.border == BorderMode::kZoom ||
                 (settings_.border == BorderMode::kFill &&

@@ -54,6 +54,10 @@ struct StabilizerSettings {
   // the frames held, so with BorderMode::kFill the zoom stops at
   // kPredictedFillZoomCeiling and a larger correction is filled.
   double plan_horizon = 1.25;
+  // kPlan with kFill: how far (a share of the width) the crop window's
+  // corners may leave the frame where the plan finds it worth it, filled
+  // from earlier frames (PlannerSettings::fill_allowance).  0: never.
+  double fill_allowance = 0.0;
   SpringSettings spring;
   // Frames in the Gaussian pass (odd; 1 = off).  Output waits for the
   // (window - 1) / 2 frames after it: with kPlan, they are what it plans over.

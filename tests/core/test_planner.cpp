@@ -15,6 +15,7 @@
 #include "stableflow/border.h"
 #include "stableflow/path_planner.h"
 #include "stableflow/stabilizer.h"
+#include "stableflow/warper.h"
 
 using namespace stableflow;
 
@@ -472,6 +473,102 @@ TEST(a_large_frame_with_a_small_crop_is_solved_every_frame) {
     CHECK(unsolved == 0);
     CHECK_LT(worst, PathPlanner::crop_zoom(crop) + 1e-9);
   }
+}
+
+namespace {
+
+// How far (px) the output's farthest corner falls outside the input frame,
+// by the renderer's own map (warper.h) at the window's zoom, not the
+// planner's geometry.
+double rendered_corner_overflow(const Similarity& correction, double kept,
+                                int width, int height) {
+  const cv::Size size(width, height);
+  const cv::Matx23d forward =
+      plane_warp_matrix(correction, 1.0 / kept, size, size);
+  cv::Matx33d f(forward(0, 0), forward(0, 1), forward(0, 2), forward(1, 0),
+                forward(1, 1), forward(1, 2), 0.0, 0.0, 1.0);
+  const cv::Matx33d back = f.inv();
+  double worst = -1e300;
+  for (double x : {0.0, double(width)}) {
+    for (double y : {0.0, double(height)}) {
+      const cv::Vec3d p = back * cv::Vec3d(x, y, 1.0);
+      worst = std::max({worst, -p[0], p[0] - width, -p[1], p[1] - height});
+    }
+  }
+  return worst;
+}
+
+struct RollPlan {
+  double roll_left = 0.0;       // high-pass RMS of the output's angle, rad
+  double worst_overflow = 0.0;  // px, by the renderer's map
+  int frames_outside = 0;       // frames with a corner > 1 px outside
+  int calm_frames_outside = 0;  // of them, frames 2 s or more from the roll
+  int unsolved = 0;             // plans the solver did not finish
+};
+
+// A 640x360 camera calm (0.6 degrees of roll at 1 Hz) but for 2 s of a
+// 10-degree roll at 1 Hz, which the window of crop 0.2 cannot hold alone,
+// planned 2 s ahead with a fill allowance of `allowance`.
+RollPlan plan_roll_spikes(double allowance) {
+  const int width = 640, height = 360, frames = 360;
+  const double crop = 0.2;
+  PathPlanner planner(width, height);
+  PlannerSettings s;
+  s.crop = crop;
+  s.max_angle = kPi / 4;
+  s.fill_allowance = allowance;
+  std::vector<Similarity> measured(frames);
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / 30.0;
+    const double amplitude = (t >= 5.0 && t < 7.0) ? 0.175 : 0.01;
+    measured[i].angle = amplitude * std::sin(2 * kPi * 1.0 * t);
+  }
+  RollPlan r;
+  std::vector<Similarity> past;
+  std::vector<double> out;
+  for (int i = 0; i + 61 <= frames; ++i) {
+    const std::vector<Similarity> window(measured.begin() + i,
+                                         measured.begin() + i + 61);
+    const Similarity f = planner.plan(window, past, 30.0, s)[0];
+    r.unsolved += planner.solved() ? 0 : 1;
+    past.push_back(f);
+    out.push_back(f.angle);
+    const double over =
+        rendered_corner_overflow(f - window[0], 1.0 - crop, width, height);
+    r.worst_overflow = std::max(r.worst_overflow, over);
+    if (over > 1.0) {
+      ++r.frames_outside;
+      const double t = i / 30.0;
+      if (t < 3.0 || t >= 9.0) ++r.calm_frames_outside;
+    }
+  }
+  r.roll_left = high_pass_rms(out);
+  return r;
+}
+
+}  // namespace
+
+TEST(a_fill_allowance_is_spent_on_the_roll_it_pays_for) {
+  // Without an allowance no corner leaves the frame; with 1% of the width
+  // (6.4 px) the corners leave it by at most that, only around the big
+  // roll, and the roll left is smaller.  Corners by the renderer's map.
+  const RollPlan none = plan_roll_spikes(0.0);
+  const RollPlan some = plan_roll_spikes(0.01);
+  const double allowance_px = 0.01 * 640;
+  std::printf("  roll left %.5f rad without an allowance, %.5f with; corners out "
+              "by %.2f / %.2f px, on %d / %d frames (%d / %d calm); %d / %d "
+              "plans not solved\n",
+              none.roll_left, some.roll_left, none.worst_overflow,
+              some.worst_overflow, none.frames_outside, some.frames_outside,
+              none.calm_frames_outside, some.calm_frames_outside, none.unsolved,
+              some.unsolved);
+  CHECK(none.unsolved == 0 && some.unsolved == 0);
+  CHECK(none.frames_outside == 0);
+  CHECK_LT(none.worst_overflow, 0.5);
+  CHECK_LT(0, some.frames_outside);
+  CHECK_LT(some.worst_overflow, allowance_px + 0.5);
+  CHECK(some.calm_frames_outside == 0);
+  CHECK_LT(some.roll_left, 0.9 * none.roll_left);
 }
 
 TEST_MAIN()
