@@ -56,8 +56,11 @@ struct StabilizerSettings {
   double plan_horizon = 1.25;
   // kPlan with kFill: how far (a share of the width) the crop window's
   // corners may leave the frame where the plan finds it worth it, filled
-  // from earlier frames (PlannerSettings::fill_allowance).  0: never.
-  double fill_allowance = 0.0;
+  // from earlier frames (PlannerSettings::fill_allowance).  0: never.  At
+  // 0.02 the real clips' picture share falls from 0.25 to 0.19 (median),
+  // each clip filling less than vid.stab's default does, on average and on
+  // its worst frame (docs/benchmarks.md).
+  double fill_allowance = 0.02;
   SpringSettings spring;
   // Frames in the Gaussian pass (odd; 1 = off).  Output waits for the
   // (window - 1) / 2 frames after it: with kPlan, they are what it plans over.
