@@ -10,6 +10,7 @@
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|fill|crop|black|replicate
 //       --model translation|rigid|similarity
 //       --smoother physics|plan --crop (share given up) --cutoff-hz
+//       --fill-allowance (share of the width)
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -76,6 +77,7 @@ int main(int argc, char** argv) {
                                                        : Smoother::kPhysics;
   s.crop = o.num("crop", s.crop);
   s.cutoff_hz = o.num("cutoff-hz", s.cutoff_hz);
+  s.fill_allowance = o.num("fill-allowance", s.fill_allowance);
   s.window = static_cast<int>(o.num("window", s.window));
   s.sigma = o.num("sigma", s.sigma);
   s.max_shift = o.num("max-shift", s.max_shift);
