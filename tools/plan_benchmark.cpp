@@ -2,7 +2,7 @@
 //
 //   stableflow-plan-benchmark --stats FILE.csv [--from-width W] [--width W]
 //       [--height H] [--rate FPS] [--lookahead S] [--crop C] [--repeat N]
-//       [--clp]
+//       [--fill-allowance A] [--clp]
 //
 // FILE.csv is a stats-file of the element (its measured-x, measured-y and
 // measured-angle columns), measured on a clip --from-width pixels wide; the
@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "stableflow/path_planner.h"
+#include "stableflow/stabilizer.h"
 
 #ifdef HAVE_CLP
 #include <ClpSimplex.hpp>
@@ -167,13 +168,15 @@ int main(int argc, char** argv) {
   s.crop = num("--crop", 0.2);
   s.cutoff_hz = 0.25;
   s.max_angle = 45.0 * kPi / 180.0;
+  // As the element's default (border=fill).
+  s.fill_allowance = num("--fill-allowance", StabilizerSettings().fill_allowance);
   // As the element at border=fill: the window's size planned on a file.
   s.plan_zoom = predicted == 0;
 
   const bool clp = opt.count("--clp") > 0;
   std::vector<double> ms, steps, active, passes, clp_ms, clp_difference,
       clp_excess, clp_violation;
-  int clp_failed = 0;
+  int clp_failed = 0, unsolved = 0;
   for (int r = 0; r < repeat; ++r) {
     PathPlanner planner(width, height);
     std::vector<Similarity> window, past;
@@ -188,6 +191,7 @@ int main(int argc, char** argv) {
       steps.push_back(planner.steps());
       active.push_back(static_cast<double>(planner.active_rows()));
       passes.push_back(planner.passes());
+      unsolved += planner.solved() ? 0 : 1;
       if (clp) {
 #ifdef HAVE_CLP
         const auto clp_start = std::chrono::steady_clock::now();
@@ -218,9 +222,10 @@ int main(int argc, char** argv) {
               percentile(ms, 0.5), mean(ms), percentile(ms, 0.99),
               percentile(ms, 1.0));
   std::printf("steps: mean %.1f max %.0f; active rows: mean %.1f max %.0f; "
-              "passes: mean %.2f max %.0f\n",
+              "passes: mean %.2f max %.0f; not solved: %d\n",
               mean(steps), percentile(steps, 1.0), mean(active),
-              percentile(active, 1.0), mean(passes), percentile(passes, 1.0));
+              percentile(active, 1.0), mean(passes), percentile(passes, 1.0),
+              unsolved);
   if (clp && clp_ms.empty()) {
     std::printf("CLP: not built in (coinor-libclp-dev missing at configure time)\n");
   } else if (clp) {

@@ -19,11 +19,12 @@ constexpr double kStencil[3] = {1.0, -2.0, 1.0};
 constexpr double kCornerSafety = 0.01;
 // A corner this far outside (px) after a pass asks for another.
 constexpr double kOverflowTolerance = 0.05;
-// The curvature of the overflow's price: a pixel of overflow squared costs
-// what a pixel of the path's departure from the measured one does.  Much
-// flatter (0.01) leaves the dual steps' dependence tests, which are
-// relative, unable to tell the turn's small Schur entries from nothing:
-// the solves at a roll's peaks fail (seen in test_planner).
+// The price of a frame's overflow o (px), o^2 / 2 times this: a pixel of
+// overflow squared costs what a pixel of the path's departure from the
+// measured one does.  Much flatter (0.01) leaves the dual steps'
+// dependence tests, which are relative, unable to tell the turn's small
+// Schur entries from nothing: the solves at a roll's peaks fail (seen in
+// test_planner).
 constexpr double kFillCurvature = 1.0;
 
 enum Axis { kX = 0, kY = 1, kTurn = 2, kAxes = 3 };
@@ -254,13 +255,15 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
     down.add(ft, -1.0);
     down.bound = cap - m.angle;
     if (!fills) continue;
-    // 0 <= overflow <= the allowance.
+    // overflow <= the allowance.  It needs no row to keep it from going
+    // negative: that would only tighten the frame's corner rows, and its
+    // price is least at 0, so at the solution it is the corner rows'
+    // multipliers over kFillCurvature, >= 0, and 0 where none is active
+    // (each active one costing a solve, such rows on every frame would
+    // make the plan's solve ten times slower).
     SparseRow& most = *row++;
     most.add(fo, 1.0);
     most.bound = allowance;
-    SparseRow& least = *row++;
-    least.add(fo, -1.0);
-    least.bound = 0.0;
   }
 }
 
@@ -359,9 +362,9 @@ const std::vector<Similarity>& PathPlanner::plan(
     o.weight = a == kTurn ? picture_weight() : 1.0;
   }
   if (allowance > 0.0) {
-    // 1/2 kFillCurvature s^2 + kFillCost s.
+    // kFillCurvature o^2 / 2, drawn towards no overflow.
     AxisObjective& o = axes_[3];
-    fill_price_.assign(n, -kFillCost / kFillCurvature);
+    fill_price_.assign(n, 0.0);
     o.measured = fill_price_.data();
     o.count = n;
     o.weight = kFillCurvature;

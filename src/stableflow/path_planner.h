@@ -107,10 +107,11 @@ struct PlannerSettings {
   double zoom_cutoff_hz = 0.05;
   // The farthest the crop window's corners may fall outside the frame, as a
   // share of the width, for a border that fills what they uncover from
-  // earlier frames.  Each frame's overflow is an unknown of the plan, at
-  // kFillCost a pixel: it is spent where a frame's turn or shift needs it
-  // more (the peaks of a roll), not spread over every frame.  0: every
-  // corner inside.
+  // earlier frames.  Each frame's overflow is an unknown of the plan, its
+  // square priced as the path's departure is: a frame's corners go out as
+  // far as holding them in costs the path (the corner rows' multipliers),
+  // which is at the peaks of a roll or a sway; where no corner binds,
+  // not at all.  0: every corner inside.
   double fill_allowance = 0.0;
 };
 
@@ -172,14 +173,9 @@ class PathPlanner {
   const std::vector<double>& overflow() const { return overflow_; }
 
   // Per frame: 8 corner rows and 2 of the turn's cap; with a fill
-  // allowance, 2 more bounding the frame's overflow.
+  // allowance, 1 more bounding the frame's overflow.
   static constexpr int kRowsPerFrame = 10;
-  static constexpr int kFillRowsPerFrame = 12;
-  // The objective's price of one pixel of a frame's overflow: a frame's
-  // corners leave the frame only where moving them in would cost the path
-  // more than this (the corner row's multiplier, in the data term's px^2
-  // per px).  Chosen on the real clips (docs/algorithm.md).
-  static constexpr double kFillCost = 40.0;
+  static constexpr int kFillRowsPerFrame = 11;
   static constexpr int kMaxPasses = 3;
 
  private:
