@@ -706,7 +706,8 @@ private:
     static const gchar *const names[] = { "k", "k-rotation", "k-follow",
       "damping",
       "sigma", "border", "max-shift", "max-angle", "analysis-width",
-      "max-features", "motion-model", "denoise", "post-messages"
+      "max-features", "motion-model", "denoise", "post-messages",
+      "fill-allowance"
     };
     const gchar *name = rng_.pick (names);
     std::string value;
@@ -728,6 +729,8 @@ private:
                       rng_.uniform (0.0, 16384.0)}));
     else if (n == "max-angle")
       value = strf ("%g", rng_.one < double > ({0.0, 1.0, 45.0, rng_.uniform (0.0, 45.0)}));
+    else if (n == "fill-allowance")
+      value = strf ("%g", rng_.one < double > ({0.0, 0.1, rng_.uniform (0.0, 0.1)}));
     else if (n == "analysis-width") {
       value = strf ("%d", rng_.one < gint > ({0, 1, 8, 16, 160, 480, 8192,
                   rng_.range (0, 8192)}));

@@ -1393,6 +1393,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
     {"border", "crop", "black"},
     {"border", "fill", "zoom"},
     {"max-angle", "0", "45"},
+    {"fill-allowance", "0", "0.1"},
     {"analysis-width", "0", "64"},
     {"max-features", "10", "5000"},
     {"motion-model", "translation", "similarity"},
