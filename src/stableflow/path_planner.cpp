@@ -255,12 +255,10 @@ void PathPlanner::build_rows(const std::vector<Similarity>& measured,
     down.add(ft, -1.0);
     down.bound = cap - m.angle;
     if (!fills) continue;
-    // overflow <= the allowance.  It needs no row to keep it from going
-    // negative: that would only tighten the frame's corner rows, and its
-    // price is least at 0, so at the solution it is the corner rows'
-    // multipliers over kFillCurvature, >= 0, and 0 where none is active
-    // (each active one costing a solve, such rows on every frame would
-    // make the plan's solve ten times slower).
+    // overflow <= the allowance.  No row keeps it from going negative:
+    // that would only tighten the frame's corner rows, and its price is
+    // least at 0, so at the solution it is a sum of the active corner
+    // rows' multipliers over kFillCurvature, >= 0, and 0 where none is.
     SparseRow& most = *row++;
     most.add(fo, 1.0);
     most.bound = allowance;
@@ -364,8 +362,8 @@ const std::vector<Similarity>& PathPlanner::plan(
   if (allowance > 0.0) {
     // kFillCurvature o^2 / 2, drawn towards no overflow.
     AxisObjective& o = axes_[3];
-    fill_price_.assign(n, 0.0);
-    o.measured = fill_price_.data();
+    no_overflow_.assign(n, 0.0);
+    o.measured = no_overflow_.data();
     o.count = n;
     o.weight = kFillCurvature;
   }

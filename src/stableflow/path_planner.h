@@ -208,7 +208,7 @@ class PathPlanner {
   std::vector<double> ones_, size_lo_, size_hi_;
   Eigen::VectorXd linear_, x_;
   std::vector<double> axis_values_[3];
-  std::vector<double> fill_price_, overflow_;
+  std::vector<double> no_overflow_, overflow_;
   std::vector<Similarity> plan_;
   std::vector<double> kept_;
   int steps_ = 0, passes_ = 0;
