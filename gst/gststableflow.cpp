@@ -17,10 +17,12 @@
  * query says.  A path planner takes the smoothest path whose crop window,
  * `crop` of the frame smaller, stays inside every frame it can see,
  * following motion slower than `cutoff` and holding the rest, a walker's
- * sway included; live, it takes the camera to stay where it is beyond the
- * frames it holds (sway comes back) and, with border=fill, zooms at most
- * 1.11 and fills what a larger correction uncovers from the previous
- * output frame.  The thesis'
+ * sway included.  At a roll's peaks the window's corners may leave the
+ * frame by up to `fill-allowance` of its width, where the plan finds it
+ * worth it, and border=fill fills them from the previous output frame.
+ * Live, it takes the camera to stay where it is beyond the frames it holds
+ * (sway comes back) and, with border=fill, zooms at most 1.11 and fills
+ * what a larger correction uncovers the same way.  The thesis'
  * physics runs when asked for (`smoother=physics`, or `k` and the other
  * properties only it uses set): a centred Gaussian smooths the path, a
  * virtual camera follows it on a critically damped spring whose damper is
@@ -51,6 +53,9 @@
  * |[
  * gst-launch-1.0 rtspsrc location=rtsp://cam/stream ! decodebin ! videoconvert ! stableflow lookahead=1.5 crop=0.1 ! videoconvert ! autovideosink
  * ]| A live camera planned 1.5 s ahead, giving up at most 10% of the frame.
+ * |[
+ * gst-launch-1.0 filesrc location=shaky.mp4 ! decodebin ! videoconvert ! stableflow fill-allowance=0 ! videoconvert ! x264enc ! mp4mux ! filesink location=steady.mp4
+ * ]| A file stabilized with no corner ever filled from an earlier frame.
  * |[
  * gst-launch-1.0 rtspsrc location=rtsp://mast-camera/stream ! decodebin ! videoconvert ! stableflow tripod=true ! videoconvert ! autovideosink
  * ]| A camera on a swaying mast: the view is held still.
