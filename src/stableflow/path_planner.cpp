@@ -57,8 +57,12 @@ void add_axis_objective(const AxisObjective& a, int offset,
   }
   // Each second difference over extended frames e - 2, e - 1, e, where
   // e < past_count are the fixed past values.
+  // Without second differences (an axis priced on its size alone, like a
+  // frame's overflow) there is nothing more: no zero entries to widen the
+  // Hessian's pattern.
   const long past = a.past_count;
   const double w = a.weight * a.alpha;
+  if (w == 0.0) return;
   for (long e = 2; e < past + n; ++e) {
     double fixed = 0.0;  // the stencil's part on fixed values
     for (int t = 0; t < 3; ++t) {
@@ -331,7 +335,6 @@ const std::vector<Similarity>& PathPlanner::plan(
   const size_t n = measured.size();
   plan_ = measured;  // the scale axis (and any axis not planned) as measured
   kept_.assign(n, 1.0 - std::clamp(settings.crop, 0.0, 0.5));
-  overflow_.assign(n, 0.0);
   steps_ = passes_ = 0;
   solved_ = false;
   if (n == 0) return plan_;

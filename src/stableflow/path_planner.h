@@ -168,10 +168,6 @@ class PathPlanner {
   const std::vector<SparseRow>& last_rows() const { return rows_; }
   const Eigen::VectorXd& last_solution() const { return x_; }
 
-  // How far (px) each frame's corners may fall outside the frame in the
-  // last plan: the planned overflow, 0 without a fill allowance.
-  const std::vector<double>& overflow() const { return overflow_; }
-
   // Per frame: 8 corner rows and 2 of the turn's cap; with a fill
   // allowance, 1 more bounding the frame's overflow.
   static constexpr int kRowsPerFrame = 10;
@@ -208,7 +204,8 @@ class PathPlanner {
   std::vector<double> ones_, size_lo_, size_hi_;
   Eigen::VectorXd linear_, x_;
   std::vector<double> axis_values_[3];
-  std::vector<double> no_overflow_, overflow_;
+  std::vector<double> no_overflow_;
+  std::vector<double> overflow_;  // each frame's planned overflow, px
   std::vector<Similarity> plan_;
   std::vector<double> kept_;
   int steps_ = 0, passes_ = 0;

@@ -155,6 +155,30 @@ class Measures(unittest.TestCase):
             self.assertAlmostEqual(share, truth, delta=0.004,
                                    msg=f"shift {dx},{dy} turn {deg} zoom {zoom}")
 
+    def test_filled_frames_counts_the_frames_with_any_fill(self):
+        # 40 frames of a still scene; the "output" shifts one frame in four
+        # by 24 px with a black edge and passes the others unchanged: the
+        # oracle is that count, 10 of 40 (the tool measures every frame of
+        # so short a clip). The unchanged output is the case without fill.
+        w, h, n = 320, 240, 40
+        still = [shifted(self.scene, 0, 0) for _ in range(n)]
+        m = np.float32([[1, 0, 24], [0, 1, 0]])
+        some = [cv2.warpAffine(f, m, (w, h), borderMode=cv2.BORDER_CONSTANT)
+                if i % 4 == 0 else f for i, f in enumerate(still)]
+        paths = {k: os.path.join(self.tmp, k + ".avi") for k in ("in", "some", "none")}
+        write_clip(paths["in"], still)
+        write_clip(paths["some"], some)
+        write_clip(paths["none"], still)
+        for name, truth in (("some", 0.25), ("none", 0.0)):
+            out_dir = os.path.join(self.tmp, "filled-" + name)
+            subprocess.run([sys.executable, TOOL, paths[name], "--original",
+                            paths["in"], "--out", out_dir],
+                           check=True, stdout=subprocess.DEVNULL)
+            with open(os.path.join(out_dir, "report.json")) as f:
+                report = json.load(f)
+            self.assertAlmostEqual(report["filled_frames"], truth, delta=1e-9,
+                                   msg=name)
+
     def test_zoom_breathing_is_the_zoom_about_its_own_second(self):
         # Output frames zoomed about the centre by a known series over a
         # panning input: the oracle is the series' own RMS about its centred
