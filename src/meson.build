@@ -7,6 +7,7 @@ core_sources = files(
   'stableflow/frame_clock.cpp',
   'stableflow/gaussian_window.cpp',
   'stableflow/motion_estimator.cpp',
+  'stableflow/fixed_camera_estimator.cpp',
   'stableflow/noise.cpp',
   'stableflow/path_planner.cpp',
   'stableflow/quadratic_program.cpp',

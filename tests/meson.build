@@ -2,6 +2,7 @@ core_tests = [
   'test_physics',
   'test_gaussian',
   'test_estimator',
+  'test_fixed_camera',
   'test_border_warp',
   'test_fast_warp',
   'test_stabilizer',

@@ -45,6 +45,16 @@ cv::Point2f frame_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
 }
 
+// The mask that keeps new corners away from the ones still tracked.
+void mask_around(const std::vector<cv::Point2f>& corners, const cv::Size& size,
+                 cv::Mat& mask) {
+  const int radius = static_cast<int>(min_corner_distance(size));
+  mask.create(size, CV_8U);
+  mask.setTo(255);
+  for (const cv::Point2f& p : corners)
+    cv::circle(mask, p, radius, cv::Scalar(0), -1);
+}
+
 }  // namespace
 
 CornerGrid::CornerGrid(const cv::Size& size, int columns, int rows)
@@ -86,7 +96,7 @@ void LkMotionEstimator::reset() {
 void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
   const int wanted = settings_.max_features;
   if (previous_corners_.size() >= kReplenishShare * wanted) return;
-  mask_around_corners(gray.size());
+  mask_around(previous_corners_, gray.size(), mask_);
   const int missing = wanted - static_cast<int>(previous_corners_.size());
   search_.find(search_.measure(gray), mask_, missing, settings_.quality,
                min_corner_distance(gray.size()), fresh_);
@@ -94,13 +104,14 @@ void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
                            fresh_.end());
 }
 
-// The mask that keeps new corners away from the ones still tracked.
-void LkMotionEstimator::mask_around_corners(const cv::Size& size) {
-  const int radius = static_cast<int>(min_corner_distance(size));
-  mask_.create(size, CV_8U);
-  mask_.setTo(255);
-  for (const cv::Point2f& p : previous_corners_)
-    cv::circle(mask_, p, radius, cv::Scalar(0), -1);
+void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
+  if (gray.cols < 8 || gray.rows < 8) return;
+  if (!settings_.fixed_camera) {
+    replenish_strongest(gray);
+    return;
+  }
+  seek_corners_by_cell(gray, settings_.max_features, settings_.quality,
+                       search_, previous_corners_, mask_, fresh_);
 }
 
 // The corners are sought cell by cell, each cell with its share of
@@ -110,51 +121,80 @@ void LkMotionEstimator::mask_around_corners(const cv::Size& size) {
 // glossy cup before a plain wall) every track then follows it and the
 // camera seems to move with it.  A floor relative to the frame's best keeps
 // flat cells (a white wall's noise) empty.
-void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
+void seek_corners_by_cell(const cv::Mat& gray, int max_features,
+                          double quality, CornerSearch& search,
+                          std::vector<cv::Point2f>& corners, cv::Mat& mask,
+                          std::vector<cv::Point2f>& fresh) {
   if (gray.cols < 8 || gray.rows < 8) return;
-  if (!settings_.fixed_camera) {
-    replenish_strongest(gray);
-    return;
-  }
   const CornerGrid grid(gray.size());
-  const int per_cell =
-      std::max(1, settings_.max_features / grid.cells());
+  const int per_cell = std::max(1, max_features / grid.cells());
   std::vector<int> counts(grid.cells(), 0);
-  for (const cv::Point2f& p : previous_corners_) ++counts[grid.cell_of(p)];
+  for (const cv::Point2f& p : corners) ++counts[grid.cell_of(p)];
   // A short cell is searched every frame, even one that stayed short (a
   // plain wall's few marks): waiting 3 frames between searches there let
   // the cup clip's camera path wander 29 px RMS instead of 23.
-  std::vector<unsigned char> search(grid.cells(), 0);
+  std::vector<unsigned char> short_cell(grid.cells(), 0);
   bool any = false;
   for (int c = 0; c < grid.cells(); ++c) {
-    search[c] = counts[c] < kReplenishShare * per_cell;
-    any |= search[c] != 0;
+    short_cell[c] = counts[c] < kReplenishShare * per_cell;
+    any |= short_cell[c] != 0;
   }
   if (!any) return;
 
   const double min_distance = min_corner_distance(gray.size());
-  mask_around_corners(gray.size());
+  mask_around(corners, gray.size(), mask);
   // One measure for the frame, each cell's corners picked from its part.
-  const cv::Mat& measure = search_.measure(gray);
+  const cv::Mat& measure = search.measure(gray);
   double frame_best = 0;
   cv::minMaxLoc(measure, nullptr, &frame_best);
   if (frame_best <= 0) return;
   for (int c = 0; c < grid.cells(); ++c) {
-    if (!search[c]) continue;
+    if (!short_cell[c]) continue;
     const int missing = per_cell - counts[c];
     const cv::Rect cell = grid.rect(c);
     double cell_best = 0;
     cv::minMaxLoc(measure(cell), nullptr, &cell_best);
     const double floor = kCellFloor * frame_best;
-    fresh_.clear();
+    fresh.clear();
     if (cell_best >= floor) {
-      const double quality =
-          std::max(settings_.quality * cell_best, floor) / cell_best;
-      search_.find(measure(cell), mask_(cell), missing, quality,
-                   min_distance, fresh_);
+      const double relative =
+          std::max(quality * cell_best, floor) / cell_best;
+      search.find(measure(cell), mask(cell), missing, relative, min_distance,
+                  fresh);
     }
-    for (cv::Point2f p : fresh_)
-      previous_corners_.push_back(p + cv::Point2f(cell.x, cell.y));
+    for (cv::Point2f p : fresh) corners.push_back(p + cv::Point2f(cell.x, cell.y));
+  }
+}
+
+void build_pyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid) {
+  // tryReuseInputImage = false: the pyramid must own its pixels, since the
+  // caller's image (a frame buffer, a scratch resize) changes after return.
+  cv::buildOpticalFlowPyramid(gray, pyramid, kLkWindow, kPyramidLevels, true,
+                              cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT,
+                              false);
+}
+
+void track_points(const std::vector<cv::Mat>& from_pyramid,
+                  const std::vector<cv::Mat>& to_pyramid,
+                  const std::vector<cv::Point2f>& points, double fb_max_error,
+                  TrackScratch& scratch, std::vector<cv::Point2f>& landed,
+                  std::vector<unsigned char>& kept) {
+  kept.assign(points.size(), 0);
+  landed.clear();
+  if (points.empty()) return;
+  const cv::TermCriteria criteria(
+      cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
+  cv::calcOpticalFlowPyrLK(from_pyramid, to_pyramid, points, landed,
+                           scratch.status, scratch.errors, kLkWindow,
+                           kPyramidLevels, criteria);
+  cv::calcOpticalFlowPyrLK(to_pyramid, from_pyramid, landed, scratch.back,
+                           scratch.back_status, scratch.errors, kLkWindow,
+                           kPyramidLevels, criteria);
+  const double max_fb2 = fb_max_error * fb_max_error;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!scratch.status[i] || !scratch.back_status[i]) continue;
+    const cv::Point2f d = scratch.back[i] - points[i];
+    kept[i] = d.dot(d) <= max_fb2;
   }
 }
 
@@ -164,28 +204,15 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
     reset();
     return result;
   }
-  // tryReuseInputImage = false: the pyramid must own its pixels, since the
-  // caller's image (a frame buffer, a scratch resize) changes after return.
-  cv::buildOpticalFlowPyramid(gray, current_pyramid_, kLkWindow,
-                              kPyramidLevels, true, cv::BORDER_REFLECT_101,
-                              cv::BORDER_CONSTANT, false);
+  build_pyramid(gray, current_pyramid_);
   std::vector<cv::Point2f> inliers_here;
   if (previous_size_ == gray.size() && previous_corners_.size() >= 3) {
-    const cv::TermCriteria criteria(
-        cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.03);
-    cv::calcOpticalFlowPyrLK(previous_pyramid_, current_pyramid_,
-                             previous_corners_, tracked_, status_, errors_,
-                             kLkWindow, kPyramidLevels, criteria);
-    cv::calcOpticalFlowPyrLK(current_pyramid_, previous_pyramid_, tracked_,
-                             back_tracked_, back_status_, errors_, kLkWindow,
-                             kPyramidLevels, criteria);
+    track_points(previous_pyramid_, current_pyramid_, previous_corners_,
+                 settings_.fb_max_error, track_scratch_, tracked_, status_);
     from_.clear();
     to_.clear();
-    const double max_fb2 = settings_.fb_max_error * settings_.fb_max_error;
     for (size_t i = 0; i < previous_corners_.size(); ++i) {
-      if (!status_[i] || !back_status_[i]) continue;
-      const cv::Point2f d = back_tracked_[i] - previous_corners_[i];
-      if (d.dot(d) > max_fb2) continue;
+      if (!status_[i]) continue;
       from_.push_back(previous_corners_[i]);
       to_.push_back(tracked_[i]);
     }

@@ -57,6 +57,35 @@ struct LkEstimatorSettings {
   bool fixed_camera = false;
 };
 
+// Lucas-Kanade's buffers, kept between frames so that steady state
+// allocates nothing.
+struct TrackScratch {
+  std::vector<cv::Point2f> back;
+  std::vector<unsigned char> status, back_status;
+  std::vector<float> errors;
+};
+
+// The image pyramid Lucas-Kanade tracks on (it owns its pixels).
+void build_pyramid(const cv::Mat& gray, std::vector<cv::Mat>& pyramid);
+
+// Tracks points from one pyramid into the other and back: `landed` holds
+// where each point went, `kept` whether it was found both ways and came
+// back to within fb_max_error px of where it started.
+void track_points(const std::vector<cv::Mat>& from_pyramid,
+                  const std::vector<cv::Mat>& to_pyramid,
+                  const std::vector<cv::Point2f>& points, double fb_max_error,
+                  TrackScratch& scratch, std::vector<cv::Point2f>& landed,
+                  std::vector<unsigned char>& kept);
+
+// Appends corners to `corners` cell by cell over a grid (CornerGrid's),
+// in the cells that hold under 60% of their share of max_features, each
+// cell's quality relative to its own best corner (see the source for why);
+// new corners keep clear of the old.  `mask` and `fresh` are scratch.
+void seek_corners_by_cell(const cv::Mat& gray, int max_features,
+                          double quality, CornerSearch& search,
+                          std::vector<cv::Point2f>& corners, cv::Mat& mask,
+                          std::vector<cv::Point2f>& fresh);
+
 class LkMotionEstimator final : public MotionEstimator {
  public:
   explicit LkMotionEstimator(const LkEstimatorSettings& settings = {});
@@ -67,7 +96,6 @@ class LkMotionEstimator final : public MotionEstimator {
  private:
   void replenish_corners(const cv::Mat& gray);
   void replenish_strongest(const cv::Mat& gray);
-  void mask_around_corners(const cv::Size& size);
 
   LkEstimatorSettings settings_;
   cv::Size previous_size_;
@@ -78,9 +106,9 @@ class LkMotionEstimator final : public MotionEstimator {
   // by a corner search (goodFeaturesToTrack's) when they thin out.
   std::vector<cv::Point2f> previous_corners_;
   // Scratch kept between calls so that steady state allocates nothing.
-  std::vector<cv::Point2f> tracked_, back_tracked_;
-  std::vector<unsigned char> status_, back_status_;
-  std::vector<float> errors_;
+  std::vector<cv::Point2f> tracked_;
+  std::vector<unsigned char> status_;
+  TrackScratch track_scratch_;
   std::vector<cv::Point2f> from_, to_, fresh_;
   cv::Mat mask_;
   CornerSearch search_;

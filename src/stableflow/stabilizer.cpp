@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "fixed_camera_estimator.h"
 #include "gaussian_window.h"
 #include "warper.h"
 
@@ -22,6 +23,13 @@ LkEstimatorSettings estimator_settings_from(const StabilizerSettings& s) {
   e.model = s.model;
   e.fixed_camera = s.tripod;
   return e;
+}
+
+// A fixed camera is measured against its background, any other frame to
+// frame.
+std::unique_ptr<MotionEstimator> estimator_for(const LkEstimatorSettings& e) {
+  if (e.fixed_camera) return std::make_unique<FixedCameraEstimator>(e);
+  return std::make_unique<LkMotionEstimator>(e);
 }
 
 }  // namespace
@@ -46,8 +54,10 @@ Stabilizer::Stabilizer(int width, int height,
       estimator_settings_(estimator_settings_from(settings)),
       planner_(width, height) {
   plan_window_.reserve(radius_ + 1 + kMaxPredictedFrames);
-  if (!estimator_)
-    estimator_ = std::make_unique<LkMotionEstimator>(estimator_settings_);
+  if (!estimator_) {
+    estimator_ = estimator_for(estimator_settings_);
+    own_estimator_ = true;
+  }
 }
 
 void Stabilizer::update_settings(const StabilizerSettings& settings) {
@@ -58,9 +68,18 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
   if (e.max_features != estimator_settings_.max_features ||
       e.model != estimator_settings_.model ||
       e.fixed_camera != estimator_settings_.fixed_camera) {
+    const bool kind_changed =
+        e.fixed_camera != estimator_settings_.fixed_camera;
     estimator_settings_ = e;
-    if (auto* lk = dynamic_cast<LkMotionEstimator*>(estimator_.get()))
+    if (own_estimator_ && kind_changed) {
+      // The other kind starts afresh: its first frame's motion is unknown,
+      // and the path holds over it.
+      estimator_ = estimator_for(e);
+    } else if (auto* lk = dynamic_cast<LkMotionEstimator*>(estimator_.get())) {
       lk->configure(e);
+    } else if (auto* fixed = dynamic_cast<FixedCameraEstimator*>(estimator_.get())) {
+      fixed->configure(e);
+    }
   }
 }
 

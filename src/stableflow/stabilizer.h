@@ -182,6 +182,9 @@ class Stabilizer {
   int radius_;  // fixed between resets
   std::vector<double> weights_;
   std::unique_ptr<MotionEstimator> estimator_;
+  // Whether estimator_ is the stabilizer's own (made from the settings) or
+  // one given to the constructor, which the settings do not replace.
+  bool own_estimator_ = false;
   LkEstimatorSettings estimator_settings_;
   FrameClock clock_;
   VirtualCamera camera_;

@@ -206,6 +206,43 @@ class Measures(unittest.TestCase):
             self.assertGreater(found, truth - 0.02, msg=label)
         self.assertGreater(truth, 0.5)  # the oscillating case breathes
 
+    def test_correction_change_is_the_known_warps_change(self):
+        # A scene that pans, with a bright square crossing it faster than
+        # the pan (a moving object that a frame-to-frame measure of the
+        # output would take for motion); each output frame its input warped
+        # by a known similarity (a random walk about a 1.05 zoom, one frame
+        # in five shifted 12 px to leave a black edge). The oracle is the
+        # walk's own change per frame, from the matrices that made it.
+        w, h, n = 320, 240, 40
+        c = ((w - 1) / 2, (h - 1) / 2)
+        rng = np.random.default_rng(5)
+        inputs, outputs, parts = [], [], []
+        for i in range(n):
+            frame = shifted(self.scene, 0.5 * i, 0.1 * i)
+            cv2.rectangle(frame, (20 + 6 * i, 80), (80 + 6 * i, 150), 250, -1)
+            deg, zoom = rng.normal(0, 0.05), 1.05 * math.exp(rng.normal(0, 0.001))
+            m = cv2.getRotationMatrix2D(c, deg, zoom)
+            m[:, 2] += rng.normal(0, 0.3, 2) + (12 if i % 5 == 0 else 0)
+            inputs.append(frame)
+            outputs.append(cv2.warpAffine(frame, m, (w, h),
+                                          borderMode=cv2.BORDER_CONSTANT))
+            centre = m[:, :2] @ np.array(c) + m[:, 2]
+            parts.append((centre[0] - c[0], centre[1] - c[1], deg, math.log(zoom)))
+        steps = np.diff(np.array(parts), axis=0)
+        found = sfeval.correction_change(inputs, outputs, n, sfeval.Registrar((w, h)))
+        self.assertEqual(found["correction_registered"], 1.0)
+        self.assertAlmostEqual(found["correction_change_px"],
+                               np.mean(np.hypot(steps[:, 0], steps[:, 1])), delta=0.002)
+        self.assertAlmostEqual(found["correction_change_max_px"],
+                               np.max(np.hypot(steps[:, 0], steps[:, 1])), delta=0.005)
+        self.assertAlmostEqual(found["correction_change_deg"],
+                               np.mean(np.abs(steps[:, 2])), delta=0.0005)
+        self.assertAlmostEqual(found["correction_change_scale_pct"],
+                               100 * np.mean(np.abs(steps[:, 3])), delta=0.001)
+        # The input passed through unchanged adds nothing.
+        still = sfeval.correction_change(inputs, inputs, n, sfeval.Registrar((w, h)))
+        self.assertLess(still["correction_change_px"], 1e-4)
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
