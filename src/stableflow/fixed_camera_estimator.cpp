@@ -7,32 +7,43 @@ namespace stableflow {
 
 namespace {
 
-// Analysis px: a track within this of where a pose puts it agrees with it.
-// Wide enough for a mast's sway between two fits (about 0.8 px a frame at
-// 2 Hz and 1% of the width) and for a pose refitted next frame.
+// Analysis px: a track within this of the pose agrees with it and grows
+// older; one further than kStray is not background and is dropped.
 constexpr double kAgree = 1.0;
-// Analysis px: the refit's second pass keeps the tracks this close, which
-// leaves out an object that moves slower than kAgree a frame.
-constexpr double kTightAgree = 0.5;
-// Analysis px: RANSAC's inlier band, and the band a group it finds is
-// scored in.  A pose halfway between two groups is within the band of both
-// when they are less than twice it apart, so it is kept tight: the
-// background's tracks, measured against their homes, agree with their pose
-// to about 0.1 px.
+constexpr double kStray = 2.0;
+// Analysis px: the band a pose is settled in (settled()) and its width:
+// each track within kSettleBand weighs as a Gaussian of its distance of
+// this width, so the pose moves to the densest group near where it starts
+// (the background, whose tracks agree with their pose to about 0.1 px
+// measured against their homes), not to the mean of everything within
+// reach (the background and a cup moving 0.3 px a frame beside it).
+constexpr double kSettleBand = 0.5;
+constexpr double kSettleWidth = 0.15;
+constexpr int kSettleRounds = 8;
+// Analysis px: RANSAC's inlier band, and the band a pose's group is
+// counted in.  A pose halfway between two groups is within the band of
+// both when they are less than twice it apart, so it is kept tight.
 constexpr double kGroupBand = 0.3;
 // Groups of tracks fitted, one after the other, in search of the camera's.
 constexpr int kMaxGroups = 4;
-// Analysis px: a track this far from the pose is not background; dropped.
-constexpr double kStray = 2.0;
 // Frames a track has agreed with the pose before it counts as background
 // (half a second at 30 fps: longer than an object passing keeps still).
 constexpr int kTrustedAge = 15;
-// Tracks within kTightAgree of where the previous pose puts them: so many
-// mean the camera has not moved, or not far, however many others move.
+// Tracks within kGroupBand of the settled pose: so many mean the camera is
+// there, however many others move.
 constexpr int kMinStill = 6;
 // Trusted tracks that must agree on a new pose for the camera to have
 // moved there.
 constexpr int kMinTrusted = 6;
+// Analysis px a frame: a camera moving slower than this (its recent motion,
+// smoothed) is looked for where it was first.  A shaken camera is not: a
+// few tracks near the centre of its turn stay where they were.
+constexpr double kStillSpeed = 0.3;
+// Analysis px: the furthest a pose may move in a frame on tracks none of
+// which is trusted yet.
+constexpr double kUntrustedStep = 1.5;
+// Share of each frame's motion the recent motion takes in.
+constexpr double kVelocityRate = 0.3;
 // The refit replaces the held pose only where it fits the tracks this much
 // better, as Fisher's F of the residuals (the improvement per parameter
 // over the residual variance): under 0.1% of still frames pass by chance,
@@ -76,7 +87,7 @@ FixedCameraEstimator::FixedCameraEstimator(const LkEstimatorSettings& settings)
     : settings_(settings) {}
 
 void FixedCameraEstimator::reset() {
-  pose_ = Similarity();
+  pose_ = velocity_ = Similarity();
   tracks_.clear();
   previous_size_ = cv::Size();
   previous_pyramid_.clear();
@@ -97,7 +108,7 @@ MotionEstimate FixedCameraEstimator::estimate(const cv::Mat& gray) {
   }
   if (previous_size_ != gray.size()) {
     // A new size: nothing seen before says where the background is.
-    pose_ = Similarity();
+    pose_ = velocity_ = Similarity();
     tracks_.clear();
   }
   build_pyramid(gray, current_pyramid_);
@@ -111,6 +122,7 @@ MotionEstimate FixedCameraEstimator::estimate(const cv::Mat& gray) {
       result.valid = true;
       pose_ = chosen.pose;
     }
+    velocity_ = velocity_ + (result.motion - velocity_) * kVelocityRate;
     // Unknown, the pose holds: a fixed camera stays where it was.
     update_tracks(pose_, gray.size());
   }
@@ -205,34 +217,44 @@ Similarity least_squares(const std::vector<cv::Point2f>& from,
 
 }  // namespace
 
-// The pose refitted to the tracks that agree with the seed, then, three
-// times, to all within kTightAgree of that fit: a seed that only part of
-// the background agrees with (near a turn's centre) grows to all of it,
-// while an object moving slower than kAgree a frame falls out.  Old tracks weigh more (kTrustedAge times a new one at
-// most): a new corner on a moving object agrees with any pose it is born
-// under, for a frame or two.
-FixedCameraEstimator::Candidate FixedCameraEstimator::fitted_to(
-    const Candidate& seed, const cv::Size& size) const {
+// The pose moved from `start` to the densest group of tracks near it: a
+// weighted least squares, repeated, each track within kSettleBand weighing
+// as a Gaussian of its distance (kSettleWidth) times its age (old tracks up
+// to kTrustedAge times a new one: a new corner on a moving object agrees
+// with any pose it is born under, for a frame or two).  The group is the
+// tracks within kGroupBand of where it ends.
+FixedCameraEstimator::Candidate FixedCameraEstimator::settled(
+    const Similarity& start, const cv::Size& size) const {
   std::vector<cv::Point2f> homes(tracks_.size()), ats(tracks_.size());
-  std::vector<double> weight(tracks_.size());
   for (size_t i = 0; i < tracks_.size(); ++i) {
     homes[i] = tracks_[i].home;
     ats[i] = tracks_[i].at;
-    weight[i] = std::min(tracks_[i].age + 1, kTrustedAge);
   }
   const cv::Point2f centre = image_centre(size);
-  Candidate c = seed;
-  for (int round = 0; round < 3; ++round) {
-    const double band = kTightAgree;
-    const Similarity pose = reduced(
-        least_squares(homes, ats, weight, c.agree, centre, settings_.model));
-    Candidate next = score(pose, size, band);
-    if (next.count <= parameters_of(settings_.model)) break;
-    next.valid = true;
-    c = std::move(next);
-    c.pose = reduced(
-        least_squares(homes, ats, weight, c.agree, centre, settings_.model));
+  std::vector<double> weight(tracks_.size());
+  std::vector<unsigned char> near(tracks_.size());
+  Similarity pose = start;
+  for (int round = 0; round < kSettleRounds; ++round) {
+    int n = 0;
+    for (size_t i = 0; i < tracks_.size(); ++i) {
+      const cv::Point2f d = apply_pose(pose, homes[i], centre) - ats[i];
+      const double r2 = d.dot(d);
+      near[i] = r2 <= kSettleBand * kSettleBand;
+      n += near[i];
+      weight[i] = std::min(tracks_[i].age + 1, kTrustedAge) *
+                  std::exp(-0.5 * r2 / (kSettleWidth * kSettleWidth));
+    }
+    if (n <= parameters_of(settings_.model)) break;
+    const Similarity next = reduced(
+        least_squares(homes, ats, weight, near, centre, settings_.model));
+    const bool converged = std::fabs(next.dx - pose.dx) < 1e-4 &&
+                           std::fabs(next.dy - pose.dy) < 1e-4 &&
+                           std::fabs(next.angle - pose.angle) < 1e-6;
+    pose = next;
+    if (converged) break;
   }
+  Candidate c = score(pose, size, kGroupBand);
+  c.valid = c.count > parameters_of(settings_.model);
   return c;
 }
 
@@ -263,19 +285,20 @@ double FixedCameraEstimator::distance_from_pose(const Similarity& pose,
                    (pose.dy - pose_.dy) * (pose.dy - pose_.dy) + turn * turn);
 }
 
-// Still first; else a new pose: of the groups RANSAC finds one after the
-// other, the one most trusted tracks agree on, or where no
-// track is trusted yet (the stream's start) the one nearer the previous
-// pose (a fixed camera moves less than what moves before it).
+// Where the camera was first (moved by its recent motion), if it has
+// been moving slowly; else a new pose: of the groups RANSAC finds one
+// after the other, the one most trusted tracks agree on, or where no track
+// is trusted yet (the stream's start) the one nearer the previous pose (a
+// fixed camera moves less than what moves before it).
 FixedCameraEstimator::Candidate FixedCameraEstimator::choose(
     const cv::Size& size) const {
-  Candidate still = score(pose_, size, kTightAgree);
-  if (still.count >= kMinStill) {
-    Candidate fit = fitted_to(still, size);
-    // Too few to fit: a few tracks that happened to stay, not the camera.
-    if (fit.valid) {
-      fit.pose = held_or_refitted(fit, size);
-      return fit;
+  const double speed = std::hypot(velocity_.dx, velocity_.dy) +
+                       std::fabs(velocity_.angle) * 0.5 * size.width;
+  if (speed < kStillSpeed) {
+    Candidate still = settled(pose_ + velocity_, size);
+    if (still.valid && still.count >= kMinStill) {
+      still.pose = held_or_refitted(still, size);
+      return still;
     }
   }
   bool any_trusted = false;
@@ -302,7 +325,12 @@ FixedCameraEstimator::Candidate FixedCameraEstimator::choose(
     if (better) best = std::move(c);
   }
   if (!enough(best)) return Candidate();
-  return fitted_to(best, size);
+  // Untrusted, a group is taken only near where the camera was: a fixed
+  // camera creeps, what jumps is in front of it.
+  if (!any_trusted && distance_from_pose(best.pose, size) > kUntrustedStep)
+    return Candidate();
+  const Candidate fit = settled(best.pose, size);
+  return fit.valid ? fit : best;
 }
 
 // The previous pose, unless the fit of the tracks that agree with it is
@@ -326,7 +354,8 @@ Similarity FixedCameraEstimator::held_or_refitted(const Candidate& fit,
 }
 
 // Tracks that agree with the pose grow older; those that strayed far from
-// it end (an object's); the doubtful start again.
+// it end (an object's); the doubtful keep their age (a pose a pixel off for
+// a frame must not cost the background its trust).
 void FixedCameraEstimator::update_tracks(const Similarity& pose,
                                          const cv::Size& size) {
   const cv::Point2f centre = image_centre(size);
@@ -336,7 +365,7 @@ void FixedCameraEstimator::update_tracks(const Similarity& pose,
     const cv::Point2f d = apply_pose(pose, t.home, centre) - t.at;
     const double r2 = d.dot(d);
     if (r2 > kStray * kStray) continue;
-    t.age = r2 <= kAgree * kAgree ? t.age + 1 : 0;
+    if (r2 <= kAgree * kAgree) ++t.age;
     tracks_[n++] = t;
   }
   tracks_.resize(n);

@@ -15,16 +15,18 @@ namespace stableflow {
 // against its home: where it would be had the camera never moved (its first
 // position, taken back through the camera's pose of that frame).  The pose
 // (reference to current frame) is fitted to the homes, so errors do not add
-// up, and the camera is told from a moving object by three cues:
-//  - still first: if enough corners are where the previous pose puts them,
-//    the camera is taken to be there, however few those corners are and
-//    however many move (on a fixed camera the background agrees on almost
-//    no motion; an object covering half the view does not);
+// up, and the camera is told from a moving object by these cues:
+//  - still first: a camera that has been moving slowly is looked for where
+//    it was, and settled onto the densest group of tracks near there (a
+//    Gaussian-weighted fit, so a cup moving 0.3 px a frame beside the wall
+//    does not drag the wall's pose); enough tracks there and that is the
+//    camera, however many others move;
 //  - the background stays: a corner that strays from the pose is dropped,
-//    so an object's corners come and go while the background's grow old,
-//    and a new pose (a sway, a knock) is taken only from the old ones;
-//  - no change without cause: the pose is refitted only where that fits the
-//    corners clearly better than the previous pose (a test on the residuals
+//    so an object's corners come and go while the background's grow old;
+//    a new pose (a sway, a knock) is taken only from the old ones, and
+//    before any is old, only within a step of the old pose;
+//  - no change without cause: the settled pose replaces the held one only
+//    where it fits the tracks clearly better (a test on the residuals
 //    against their noise), so a still camera's pose does not move at all.
 // estimate() returns the pose's change since the previous frame, so that
 // the sum of the motions (the stabilizer's measured path) is the pose.
@@ -56,7 +58,7 @@ class FixedCameraEstimator final : public MotionEstimator {
   void track(const cv::Size& size);
   Candidate score(const Similarity& pose, const cv::Size& size,
                   double band) const;
-  Candidate fitted_to(const Candidate& seed, const cv::Size& size) const;
+  Candidate settled(const Similarity& start, const cv::Size& size) const;
   Candidate ransac_candidate(const std::vector<unsigned char>& pick,
                              const cv::Size& size) const;
   Candidate choose(const cv::Size& size) const;
@@ -69,6 +71,7 @@ class FixedCameraEstimator final : public MotionEstimator {
 
   LkEstimatorSettings settings_;
   Similarity pose_;
+  Similarity velocity_;  // the pose's recent change a frame, smoothed
   std::vector<Track> tracks_;
   cv::Size previous_size_;
   std::vector<cv::Mat> previous_pyramid_, current_pyramid_;

@@ -243,6 +243,29 @@ class Measures(unittest.TestCase):
         still = sfeval.correction_change(inputs, inputs, n, sfeval.Registrar((w, h)))
         self.assertLess(still["correction_change_px"], 1e-4)
 
+    def test_shake_left_is_the_share_of_a_known_shake_kept(self):
+        # A fixed camera's clean frames (a still scene, a square crossing
+        # it), shaken by known offsets; the "output" undoes half of each
+        # offset and adds a constant one (a zoom's shift, not shake). The
+        # oracle: half the shake is left. Undoing all of it leaves none.
+        w, h, n = 320, 240, 16
+        rng = np.random.default_rng(6)
+        offsets = rng.normal(0, 3, (n, 2))
+        clean, shaken, half, none = [], [], [], []
+        for i in range(n):
+            frame = shifted(self.scene, 0, 0)
+            cv2.rectangle(frame, (20 + 12 * i, 60), (90 + 12 * i, 160), 240, -1)
+            clean.append(frame)
+            for out, (dx, dy) in ((shaken, offsets[i]), (half, offsets[i] / 2 + 4),
+                                  (none, (4, 4))):
+                m = np.float32([[1, 0, dx], [0, 1, dy]])
+                out.append(cv2.warpAffine(frame, m, (w, h), borderMode=cv2.BORDER_REFLECT))
+        truth = float(np.sqrt(np.mean(np.sum((offsets - offsets.mean(axis=0)) ** 2, axis=1))))
+        for out, share in ((half, 0.5), (none, 0.0)):
+            found = sfeval.shake_left(clean, shaken, out, n, sfeval.Registrar((w, h)))
+            self.assertAlmostEqual(found["shake_in_px"], truth, delta=0.01)
+            self.assertAlmostEqual(found["shake_left"], share, delta=0.005)
+
     def test_lag_is_found(self):
         ramp = np.clip(np.arange(200) - 50.0, 0, 100)
         self.assertEqual(sfeval.lag_frames(ramp, np.roll(ramp, 5)), 5)
