@@ -42,8 +42,11 @@ constexpr double kStillSpeed = 0.3;
 // Analysis px: the furthest a pose may move in a frame on tracks none of
 // which is trusted yet.
 constexpr double kUntrustedStep = 1.5;
-// Share of each frame's motion the recent motion takes in.
-constexpr double kVelocityRate = 0.3;
+// Share of each frame's motion the recent motion takes in: about a third of
+// a second's memory at 30 fps.  At 0.3 the pose's own catching up after a
+// hold (a step) shut the still test for a while: cup.mp4's correction
+// changed by 0.226 px a frame against 0.167.
+constexpr double kVelocityRate = 0.1;
 // The refit replaces the held pose only where it fits the tracks this much
 // better, as Fisher's F of the residuals (the improvement per parameter
 // over the residual variance): under 0.1% of still frames pass by chance,
@@ -109,7 +112,7 @@ MotionEstimate FixedCameraEstimator::estimate(const cv::Mat& gray) {
   if (previous_size_ != gray.size()) {
     // A new size: nothing seen before says where the background is.
     pose_ = velocity_ = Similarity();
-    tracks_.clear();
+      tracks_.clear();
   }
   build_pyramid(gray, current_pyramid_);
   if (previous_size_ == gray.size() && !tracks_.empty()) {
@@ -292,9 +295,7 @@ double FixedCameraEstimator::distance_from_pose(const Similarity& pose,
 // fixed camera moves less than what moves before it).
 FixedCameraEstimator::Candidate FixedCameraEstimator::choose(
     const cv::Size& size) const {
-  const double speed = std::hypot(velocity_.dx, velocity_.dy) +
-                       std::fabs(velocity_.angle) * 0.5 * size.width;
-  if (speed < kStillSpeed) {
+  if (std::hypot(velocity_.dx, velocity_.dy) < kStillSpeed) {
     Candidate still = settled(pose_ + velocity_, size);
     if (still.valid && still.count >= kMinStill) {
       still.pose = held_or_refitted(still, size);
@@ -325,9 +326,11 @@ FixedCameraEstimator::Candidate FixedCameraEstimator::choose(
     if (better) best = std::move(c);
   }
   if (!enough(best)) return Candidate();
-  // Untrusted, a group is taken only near where the camera was: a fixed
-  // camera creeps, what jumps is in front of it.
-  if (!any_trusted && distance_from_pose(best.pose, size) > kUntrustedStep)
+  // Untrusted, a group is taken only near where the camera was (a fixed
+  // camera creeps, what jumps is in front of it) or if it holds most of
+  // the tracks (a camera shaken from the start).
+  if (!any_trusted && distance_from_pose(best.pose, size) > kUntrustedStep &&
+      2 * best.count < static_cast<int>(tracks_.size()))
     return Candidate();
   const Candidate fit = settled(best.pose, size);
   return fit.valid ? fit : best;

@@ -129,7 +129,13 @@ void Stabilizer::push(const AnalysisInput& input,
   r.measured_path = measured_path_;
   // A new scene owes nothing to the old one's path: pop() starts the first
   // pass afresh there and keeps the Gaussian to one side of the cut.
-  r.scene_cut = cuts_.update(denoised_, r.estimate.valid);
+  // The fixed camera's estimator leaves a frame's motion unknown while its
+  // tracks go on (an object hides the background, the pose holds): a cut
+  // is a picture whose tracks are lost, and there they are not.
+  const bool tracked =
+      r.estimate.valid || (settings_.tripod &&
+                           r.estimate.features >= estimator_settings_.min_inliers);
+  r.scene_cut = cuts_.update(denoised_, tracked);
   r.step_seconds = clock_.step(timestamp);
   frames_.push_back(r);
 }
