@@ -21,20 +21,6 @@ constexpr double kReplenishShare = 0.6;
 // A cell whose best corner is under this share of the frame's best is
 // taken for flat and gets none.
 constexpr double kCellFloor = 0.002;
-// The grid on which a group of tracks' spread over the frame is counted.
-constexpr int kCoverageColumns = 8;
-constexpr int kCoverageRows = 6;
-// A group covering at least this share of another's cells is spread alike.
-constexpr double kComparableCoverage = 0.45;
-// Analysis px: nearer the prediction by this much is clearly nearer.
-constexpr double kClearlyNearer = 1.0;
-// Analysis px: a track within this of where the prediction puts it moved
-// with the predicted camera.
-constexpr double kPredictedMatch = 1.5;
-// Share of each frame's motion the prediction takes in: about a third of a
-// second's memory at 30 fps, shorter than any intended motion's start.
-constexpr double kPredictionRate = 0.1;
-
 // Spread the corners: a minimum distance relative to the image keeps them
 // from clustering on one textured thing.
 double min_corner_distance(const cv::Size& size) {
@@ -88,12 +74,12 @@ void LkMotionEstimator::reset() {
   previous_size_ = cv::Size();
   previous_pyramid_.clear();
   previous_corners_.clear();
-  prediction_ = Similarity();
 }
 
 // The strongest corners of the frame, topped up when fewer than 60% of
 // max_features remain.
-void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
+void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
+  if (gray.cols < 8 || gray.rows < 8) return;
   const int wanted = settings_.max_features;
   if (previous_corners_.size() >= kReplenishShare * wanted) return;
   mask_around(previous_corners_, gray.size(), mask_);
@@ -102,16 +88,6 @@ void LkMotionEstimator::replenish_strongest(const cv::Mat& gray) {
                min_corner_distance(gray.size()), fresh_);
   previous_corners_.insert(previous_corners_.end(), fresh_.begin(),
                            fresh_.end());
-}
-
-void LkMotionEstimator::replenish_corners(const cv::Mat& gray) {
-  if (gray.cols < 8 || gray.rows < 8) return;
-  if (!settings_.fixed_camera) {
-    replenish_strongest(gray);
-    return;
-  }
-  seek_corners_by_cell(gray, settings_.max_features, settings_.quality,
-                       search_, previous_corners_, mask_, fresh_);
 }
 
 // The corners are sought cell by cell, each cell with its share of
@@ -217,9 +193,7 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
       to_.push_back(tracked_[i]);
     }
     std::vector<unsigned char> mask;
-    result = fit_motion(from_, to_, gray.size(), settings_, &mask, &prediction_);
-    if (result.valid)
-      prediction_ = prediction_ + (result.motion - prediction_) * kPredictionRate;
+    result = fit_motion(from_, to_, gray.size(), settings_, &mask);
     // The inliers, where they landed, are the next frame's corners: they
     // follow the background, and tracking them saves a corner search.  The
     // cells an object outvoted the background in are short of corners then,
@@ -290,35 +264,11 @@ MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,
   return result;
 }
 
-namespace {
-
-MotionEstimate fit_one_group(const std::vector<cv::Point2f>& from,
-                             const std::vector<cv::Point2f>& to,
-                             const cv::Size& size,
-                             const LkEstimatorSettings& settings,
-                             std::vector<unsigned char>* inliers_out);
-
-// Cells of a fine grid holding at least one inlier: how much of the frame a
-// group of tracks is spread over.
-int covered_cells(const std::vector<cv::Point2f>& points,
-                  const std::vector<unsigned char>& inliers,
-                  const cv::Size& size) {
-  const CornerGrid grid(size, kCoverageColumns, kCoverageRows);
-  std::vector<unsigned char> hit(grid.cells(), 0);
-  for (size_t i = 0; i < points.size(); ++i)
-    if (inliers[i]) hit[grid.cell_of(points[i])] = 1;
-  return static_cast<int>(std::count(hit.begin(), hit.end(), 1));
-}
-
-}  // namespace
-
-namespace {
-
-MotionEstimate fit_one_group(const std::vector<cv::Point2f>& from,
-                             const std::vector<cv::Point2f>& to,
-                             const cv::Size& size,
-                             const LkEstimatorSettings& settings,
-                             std::vector<unsigned char>* inliers_out) {
+MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
+                          const std::vector<cv::Point2f>& to,
+                          const cv::Size& size,
+                          const LkEstimatorSettings& settings,
+                          std::vector<unsigned char>* inliers_out) {
   const MotionEstimate tight =
       fit_similarity(from, to, size, settings.model, settings.ransac_threshold,
                      settings.min_inliers, inliers_out);
@@ -335,118 +285,6 @@ MotionEstimate fit_one_group(const std::vector<cv::Point2f>& from,
   if (inliers_out) inliers_out->swap(loose_mask);
   return loose;
 }
-
-}  // namespace
-
-namespace {
-
-// A candidate for the camera's motion: a group of tracks that agree, as a
-// mask over all the tracks.
-struct Group {
-  MotionEstimate estimate;
-  std::vector<unsigned char> mask;
-  int covered = 0;
-};
-
-// Fits the tracks picked by `pick` (all where empty) and maps the inlier
-// mask back onto all the tracks.
-Group fit_group(const std::vector<cv::Point2f>& from,
-                const std::vector<cv::Point2f>& to, const cv::Size& size,
-                const LkEstimatorSettings& settings,
-                const std::vector<unsigned char>& pick) {
-  Group g;
-  std::vector<cv::Point2f> some_from, some_to;
-  std::vector<size_t> index;
-  for (size_t i = 0; i < from.size(); ++i) {
-    if (!pick.empty() && !pick[i]) continue;
-    some_from.push_back(from[i]);
-    some_to.push_back(to[i]);
-    index.push_back(i);
-  }
-  g.mask.assign(from.size(), 0);
-  if (static_cast<int>(some_from.size()) < settings.min_inliers) return g;
-  std::vector<unsigned char> some_mask;
-  g.estimate = fit_one_group(some_from, some_to, size, settings, &some_mask);
-  for (size_t j = 0; j < index.size() && j < some_mask.size(); ++j)
-    g.mask[index[j]] = some_mask[j];
-  g.covered = covered_cells(to, g.mask, size);
-  return g;
-}
-
-// Where a track would land if the camera moved by m.
-cv::Point2f moved(const cv::Point2f& p, const Similarity& m,
-                  const cv::Point2f& centre) {
-  const double s = std::exp(m.log_scale);
-  const double c = s * std::cos(m.angle), n = s * std::sin(m.angle);
-  const cv::Point2f q = p - centre;
-  return centre + cv::Point2f(static_cast<float>(c * q.x - n * q.y + m.dx),
-                              static_cast<float>(n * q.x + c * q.y + m.dy));
-}
-
-// How far apart two motions are, in pixels at the frame's edge.
-double distance(const Similarity& a, const Similarity& b,
-                const cv::Size& size) {
-  const double radius = 0.5 * size.width;
-  const double ddx = a.dx - b.dx, ddy = a.dy - b.dy;
-  const double dturn = (a.angle - b.angle) * radius;
-  return std::sqrt(ddx * ddx + ddy * ddy + dturn * dturn);
-}
-
-// Whether `other` is taken for the camera over `current`: it is spread over
-// more of the frame, or nearly as much and clearly nearer the prediction.
-bool better_camera(const Group& other, const Group& current,
-                   const Similarity* prediction, const cv::Size& size) {
-  if (!other.estimate.valid) return false;
-  if (other.covered > current.covered) return true;
-  if (!prediction || other.covered < kComparableCoverage * current.covered)
-    return false;
-  return distance(other.estimate.motion, *prediction, size) + kClearlyNearer <
-         distance(current.estimate.motion, *prediction, size);
-}
-
-}  // namespace
-
-// The largest group of tracks that agree is not always the camera: an object
-// that fills a third of the view and is more textured than what is behind it
-// (a hand and a glossy cup before a wall, a printed box before a tablecloth)
-// gives more corners than the background.  Two more groups are fitted: what
-// the first left out, and the tracks that moved as the camera was predicted
-// to.  What the camera moves is the whole view, so a group spread over more
-// of the frame is taken for it; and a camera's motion changes smoothly while
-// an object's starts and stops, so of two groups spread alike the one
-// clearly nearer the prediction is.
-MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
-                          const std::vector<cv::Point2f>& to,
-                          const cv::Size& size,
-                          const LkEstimatorSettings& settings,
-                          std::vector<unsigned char>* inliers_out,
-                          const Similarity* prediction) {
-  // Handheld: the largest group, fitted in place (no copies of the tracks).
-  if (!settings.fixed_camera)
-    return fit_one_group(from, to, size, settings, inliers_out);
-  Group best = fit_group(from, to, size, settings, {});
-  if (best.estimate.valid) {
-    std::vector<unsigned char> rest(from.size());
-    for (size_t i = 0; i < from.size(); ++i) rest[i] = !best.mask[i];
-    Group second = fit_group(from, to, size, settings, rest);
-    if (better_camera(second, best, prediction, size)) best = std::move(second);
-  }
-  if (best.estimate.valid && prediction) {
-    const cv::Point2f centre = frame_centre(size);
-    std::vector<unsigned char> near(from.size());
-    for (size_t i = 0; i < from.size(); ++i) {
-      const cv::Point2f d = moved(from[i], *prediction, centre) - to[i];
-      near[i] = d.dot(d) <= kPredictedMatch * kPredictedMatch;
-    }
-    Group predicted = fit_group(from, to, size, settings, near);
-    if (better_camera(predicted, best, prediction, size))
-      best = std::move(predicted);
-  }
-  best.estimate.features = static_cast<int>(from.size());
-  if (inliers_out) inliers_out->swap(best.mask);
-  return best.estimate;
-}
-
 
 namespace {
 

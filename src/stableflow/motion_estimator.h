@@ -50,10 +50,10 @@ struct LkEstimatorSettings {
   // tracks (noise or blur spreading them): see fit_motion.
   double loose_ransac_threshold = 1.5;
   MotionModel model = MotionModel::kRigid;
-  // The camera is fixed (tripod, mast): corners are sought cell by cell and
-  // the camera is told from a moving object by spread and by prediction
-  // (fit_motion).  Off, the largest group of tracks is the camera: measured
-  // better on handheld footage (docs/algorithm.md, section 1).
+  // The camera is fixed (tripod, mast): the stabilizer measures it with
+  // FixedCameraEstimator (fixed_camera_estimator.h), against its
+  // background.  This estimator takes the largest group of tracks for the
+  // camera: measured better on handheld footage (docs/algorithm.md, 1).
   bool fixed_camera = false;
 };
 
@@ -95,7 +95,6 @@ class LkMotionEstimator final : public MotionEstimator {
 
  private:
   void replenish_corners(const cv::Mat& gray);
-  void replenish_strongest(const cv::Mat& gray);
 
   LkEstimatorSettings settings_;
   cv::Size previous_size_;
@@ -112,23 +111,16 @@ class LkMotionEstimator final : public MotionEstimator {
   std::vector<cv::Point2f> from_, to_, fresh_;
   cv::Mat mask_;
   CornerSearch search_;
-  // The camera's recent motion, smoothed: what fit_motion expects of it.
-  Similarity prediction_;
 };
 
 // fit_similarity at the tight threshold, then at the loose one if the tight
 // fit found too few inliers or kept under a third of the tracks (the loose
-// fit's answer is taken if it keeps more).  With settings.fixed_camera, the
-// tracks it left out, and those that moved as `prediction` (the camera's
-// recent motion, if given) says, are fitted as other candidates, and the
-// camera is the group spread over most of the frame or, of groups spread
-// alike, the one clearly nearest the prediction (see the source for why).
+// fit's answer is taken if it keeps more).
 MotionEstimate fit_motion(const std::vector<cv::Point2f>& from,
                           const std::vector<cv::Point2f>& to,
                           const cv::Size& size,
                           const LkEstimatorSettings& settings,
-                          std::vector<unsigned char>* inliers_out,
-                          const Similarity* prediction = nullptr);
+                          std::vector<unsigned char>* inliers_out);
 
 // Fits a similarity between point sets (centred on the frame) with RANSAC
 // and reduces it to the given motion model.  Exposed for tests and tools.

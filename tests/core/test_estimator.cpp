@@ -482,96 +482,15 @@ TEST(corner_grid_cells_partition_the_image) {
   }
 }
 
-// More tracks on an object than on the background (a textured thing held
-// before a plain wall): RANSAC alone takes the object's motion, which the
-// first check shows; the estimate must be the background's, which is spread
-// over twice the frame.
-TEST(an_object_denser_than_the_background_is_not_the_camera) {
-  const cv::Size size(480, 270);
-  std::vector<cv::Point2f> from, to;
-  denser_object(from, to);
-  LkEstimatorSettings s;
-  s.fixed_camera = true;
-  const MotionEstimate largest = fit_similarity(
-      from, to, size, s.model, s.ransac_threshold, s.min_inliers, nullptr);
-  const MotionEstimate e = fit_motion(from, to, size, s, nullptr);
-  std::printf("  largest group dx %.3f dy %.3f; chosen dx %.3f dy %.3f, %d "
-              "inliers\n", largest.motion.dx, largest.motion.dy, e.motion.dx,
-              e.motion.dy, e.inliers);
-  CHECK(largest.valid && std::fabs(largest.motion.dx - 4.0) < 0.3);
-  CHECK(e.valid);
-  CHECK_NEAR(e.motion.dx, 0.0, 0.1);
-  CHECK_NEAR(e.motion.dy, 0.0, 0.1);
-  CHECK(e.inliers <= 45);
-}
-
-// Two groups spread alike (the top half and the bottom half), the larger
-// one moving 5 px: with no prediction the larger is taken; with the
-// camera's recent motion (still) the group that moved as predicted is.
-TEST(of_groups_spread_alike_the_one_moving_as_predicted_is_the_camera) {
-  const cv::Size size(480, 270);
-  cv::RNG rng(23);
-  std::vector<cv::Point2f> from, to;
-  for (int i = 0; i < 150; ++i) {
-    const bool on_object = i >= 60;
-    cv::Point2f p = random_point(rng);
-    p.y = std::fmod(p.y, 135.f) + (on_object ? 0.f : 135.f);
-    from.push_back(p);
-    to.push_back(p + tracking_error(rng, 0.1) +
-                 (on_object ? cv::Point2f(5.0f, 1.0f) : cv::Point2f(0.3f, 0.f)));
-  }
-  LkEstimatorSettings s;
-  s.fixed_camera = true;
-  const MotionEstimate blind = fit_motion(from, to, size, s, nullptr);
-  Similarity still;
-  const MotionEstimate e = fit_motion(from, to, size, s, nullptr, &still);
-  std::printf("  no prediction dx %.3f; predicted still dx %.3f dy %.3f\n",
-              blind.motion.dx, e.motion.dx, e.motion.dy);
-  CHECK(blind.valid && std::fabs(blind.motion.dx - 5.0) < 0.3);
-  CHECK(e.valid);
-  CHECK_NEAR(e.motion.dx, 0.3, 0.1);
-  CHECK_NEAR(e.motion.dy, 0.0, 0.1);
-}
-
-// A fixed camera over a faint background (12% of the texture's
-// contrast) with a full-contrast object over the middle third that moves:
-// a corner search relative to the frame's best corner finds the object
-// alone; the search cell by cell finds the background too, and the motion
-// measured is the background's (none).
-TEST(a_moving_object_over_a_faint_background_leaves_a_fixed_camera_still) {
-  const cv::Size size(640, 360);
-  const cv::Mat texture = make_texture(cv::Size(900, 700), 31);
-  cv::Mat faint;
-  texture.convertTo(faint, -1, 0.12, 112);
-  const cv::Rect object(200, 80, 213, 240);
-  LkEstimatorSettings s;
-  s.fixed_camera = true;
-  LkMotionEstimator estimator(s);
-  double worst = 0;
-  for (int t = 0; t <= 8; ++t) {
-    cv::Mat frame = faint(cv::Rect(0, 0, 640, 360)).clone();
-    // The object moves by (3, -2) px a frame.
-    texture(cv::Rect(300, 300, object.width, object.height))
-        .copyTo(frame(object + cv::Point(3 * t, -2 * t)));
-    const MotionEstimate e = estimator.estimate(frame);
-    if (t == 0) continue;
-    CHECK(e.valid);
-    worst = std::max(worst, std::hypot(e.motion.dx, e.motion.dy));
-  }
-  std::printf("  largest motion measured %.3f px\n", worst);
-  CHECK(worst < 0.2);
-}
-
-// Handheld (fixed_camera off), the largest group is the camera, as it
-// measured better on handheld footage: the same tracks as above give the
-// object's motion.
+// The largest group is the camera, as it measured better on handheld
+// footage (a fixed camera has an estimator of its own): 110 tracks on an
+// object moving by (4, -2) px beside 45 still ones give the object's motion.
 TEST(a_handheld_camera_takes_the_largest_group) {
   const cv::Size size(480, 270);
   std::vector<cv::Point2f> from, to;
   denser_object(from, to);
   LkEstimatorSettings s;
-  Similarity still;
-  const MotionEstimate e = fit_motion(from, to, size, s, nullptr, &still);
+  const MotionEstimate e = fit_motion(from, to, size, s, nullptr);
   CHECK(e.valid);
   CHECK_NEAR(e.motion.dx, 4.0, 0.1);
   CHECK_NEAR(e.motion.dy, -2.0, 0.1);

@@ -124,4 +124,27 @@ TEST(a_knocked_camera_takes_its_new_aim) {
   CHECK_NEAR(estimator.pose().dy, -6.0, 0.1);
 }
 
+// A background much fainter than the object (12% of the texture's
+// contrast; the object full, over the middle third, moving by (3, -2) px a
+// frame): a corner search relative to the frame's best corner would find
+// the object alone; the search cell by cell finds the background too, and
+// the camera stays where it was.
+TEST(a_moving_object_over_a_faint_background_leaves_the_camera_still) {
+  const cv::Mat texture = make_texture(cv::Size(900, 700), 31);
+  cv::Mat faint;
+  texture.convertTo(faint, -1, 0.12, 112);
+  const cv::Rect object(200, 80, 213, 240);
+  FixedCameraEstimator estimator;
+  double worst = 0;
+  for (int t = 0; t <= 20; ++t) {
+    cv::Mat frame = faint(cv::Rect(0, 0, 640, 360)).clone();
+    texture(cv::Rect(300, 300, object.width, object.height))
+        .copyTo(frame(object + cv::Point(3 * t, -2 * t)));
+    estimator.estimate(frame);
+    worst = std::max(worst, std::hypot(estimator.pose().dx, estimator.pose().dy));
+  }
+  std::printf("  pose off still by %.3f px at most\n", worst);
+  CHECK(worst < 0.2);
+}
+
 TEST_MAIN()
