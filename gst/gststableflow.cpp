@@ -30,7 +30,8 @@
  * while it lags behind a pan by more than the shake); what a correction
  * beyond a zoom of 1.075 uncovers keeps what the previous output frame
  * showed there (`border`).  `tripod` holds a fixed camera's view still
- * instead.
+ * instead, measuring the camera against its background, so that what moves
+ * through the view is not followed.
  *
  * Output lags input by the look-ahead (as many frames as it covers at the
  * stream's rate), which the element reports in the LATENCY query; every
@@ -1433,10 +1434,11 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "For a fixed camera (a mast, a tripod): hold the view still "
           "instead of following the camera, removing slow sway along with "
           "the shake (97% of it at 0.5 Hz, 84% at 0.2 Hz), and follow only "
-          "a lasting change of aim (within about 10 s); a moving object "
-          "that outnumbers the background's corners is told from the "
-          "camera by its spread and its motion. k, k-rotation, k-follow "
-          "and damping are not used while it is on",
+          "a lasting change of aim (within about 10 s); the camera is "
+          "measured against its background, so an object moving through "
+          "the view (a bus, a hand, people close to the lens) is not "
+          "followed. k, k-rotation, k-follow and damping are not used "
+          "while it is on",
           DEFAULT_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_SMOOTHER,
       g_param_spec_enum ("smoother", "Smoother",
