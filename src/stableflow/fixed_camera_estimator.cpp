@@ -36,8 +36,11 @@ constexpr int kMinStill = 6;
 // moved there.
 constexpr int kMinTrusted = 6;
 // Analysis px a frame: a camera moving slower than this (its recent motion,
-// smoothed) is looked for where it was first.  A shaken camera is not: a
-// few tracks near the centre of its turn stay where they were.
+// smoothed) is looked for where it was first; a faster one among RANSAC's
+// groups.  A shaken camera's motions cancel in the mean, and then the
+// settling must find the whole background from a few tracks that stayed
+// (near the centre of a turn): it grows onto it (test_synthetic's hand
+// shake on a tripod).
 constexpr double kStillSpeed = 0.3;
 // Analysis px: the furthest a pose may move in a frame on tracks none of
 // which is trusted yet.
@@ -50,7 +53,7 @@ constexpr double kVelocityRate = 0.1;
 // The refit replaces the held pose only where it fits the tracks this much
 // better, as Fisher's F of the residuals (the improvement per parameter
 // over the residual variance): under 0.1% of still frames pass by chance,
-// and a move of a tenth of the residual's spread passes with 50 tracks.
+// and with 50 tracks a move of 0.8 of the residuals' spread passes.
 constexpr double kSignificance = 10.0;
 
 cv::Point2f image_centre(const cv::Size& size) {
