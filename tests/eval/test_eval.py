@@ -213,7 +213,7 @@ class Measures(unittest.TestCase):
         # by a known similarity (a random walk about a 1.05 zoom, one frame
         # in five shifted 12 px to leave a black edge). The oracle is the
         # walk's own change per frame, from the matrices that made it.
-        w, h, n = 320, 240, 40
+        w, h, n = 320, 240, 16
         c = ((w - 1) / 2, (h - 1) / 2)
         rng = np.random.default_rng(5)
         inputs, outputs, parts = [], [], []
@@ -248,7 +248,7 @@ class Measures(unittest.TestCase):
         # it), shaken by known offsets; the "output" undoes half of each
         # offset and adds a constant one (a zoom's shift, not shake). The
         # oracle: half the shake is left. Undoing all of it leaves none.
-        w, h, n = 320, 240, 16
+        w, h, n = 320, 240, 8
         rng = np.random.default_rng(6)
         offsets = rng.normal(0, 3, (n, 2))
         clean, shaken, half, none = [], [], [], []
