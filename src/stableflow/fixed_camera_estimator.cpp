@@ -153,6 +153,13 @@ void FixedCameraEstimator::track(const cv::Size& size) {
     ++n;
   }
   tracks_.resize(n);
+  // The fits of this frame read the pairs as two lists.
+  homes_.resize(n);
+  ats_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    homes_[i] = tracks_[i].home;
+    ats_[i] = tracks_[i].at;
+  }
 }
 
 FixedCameraEstimator::Candidate FixedCameraEstimator::score(
@@ -231,14 +238,13 @@ Similarity least_squares(const std::vector<cv::Point2f>& from,
 // tracks within kGroupBand of where it ends.
 FixedCameraEstimator::Candidate FixedCameraEstimator::settled(
     const Similarity& start, const cv::Size& size) const {
-  std::vector<cv::Point2f> homes(tracks_.size()), ats(tracks_.size());
-  for (size_t i = 0; i < tracks_.size(); ++i) {
-    homes[i] = tracks_[i].home;
-    ats[i] = tracks_[i].at;
-  }
+  const std::vector<cv::Point2f>& homes = homes_;
+  const std::vector<cv::Point2f>& ats = ats_;
   const cv::Point2f centre = image_centre(size);
-  std::vector<double> weight(tracks_.size());
-  std::vector<unsigned char> near(tracks_.size());
+  std::vector<double>& weight = weight_;
+  std::vector<unsigned char>& near = near_;
+  weight.resize(tracks_.size());
+  near.resize(tracks_.size());
   Similarity pose = start;
   for (int round = 0; round < kSettleRounds; ++round) {
     int n = 0;
@@ -267,11 +273,14 @@ FixedCameraEstimator::Candidate FixedCameraEstimator::settled(
 // RANSAC's best pose over the picked tracks (all where empty), scored.
 FixedCameraEstimator::Candidate FixedCameraEstimator::ransac_candidate(
     const std::vector<unsigned char>& pick, const cv::Size& size) const {
-  std::vector<cv::Point2f> homes, ats;
+  std::vector<cv::Point2f>& homes = picked_homes_;
+  std::vector<cv::Point2f>& ats = picked_ats_;
+  homes.clear();
+  ats.clear();
   for (size_t i = 0; i < tracks_.size(); ++i) {
     if (!pick.empty() && !pick[i]) continue;
-    homes.push_back(tracks_[i].home);
-    ats.push_back(tracks_[i].at);
+    homes.push_back(homes_[i]);
+    ats.push_back(ats_[i]);
   }
   Candidate c;
   if (static_cast<int>(homes.size()) < kMinTrusted) return c;

@@ -78,6 +78,12 @@ class FixedCameraEstimator final : public MotionEstimator {
   // Scratch kept between calls.
   std::vector<cv::Point2f> points_, landed_, fresh_;
   std::vector<unsigned char> kept_;
+  // This frame's tracks as two lists (track() fills them), and the fits'
+  // scratch: mutable, as the const fits reuse it instead of allocating.
+  std::vector<cv::Point2f> homes_, ats_;
+  mutable std::vector<cv::Point2f> picked_homes_, picked_ats_;
+  mutable std::vector<double> weight_;
+  mutable std::vector<unsigned char> near_;
   TrackScratch scratch_;
   cv::Mat mask_;
   CornerSearch search_;
