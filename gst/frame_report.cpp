@@ -56,6 +56,9 @@ frame_fields (const stableflow::FrameResult & r, double warp_seconds)
     {"estimate-ms", r.estimate_seconds * 1e3, false},
     {"smooth-ms", r.smooth_seconds * 1e3, false},
     {"warp-ms", warp_seconds * 1e3, false},
+    {"still-tracks", (double) r.estimate.still, true},
+    {"still-cells", (double) r.estimate.still_cells, true},
+    {"held-still", r.held_still ? 1.0 : 0.0, true},
   };
 }
 

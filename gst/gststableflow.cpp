@@ -31,7 +31,8 @@
  * beyond a zoom of 1.075 uncovers keeps what the previous output frame
  * showed there (`border`).  `tripod` holds a fixed camera's view still
  * instead, measuring the camera against its background, so that what moves
- * through the view is not followed.
+ * through the view is not followed.  Without it, a camera seen still for
+ * about 2 s is measured that way until it moves (`auto-tripod`).
  *
  * Output lags input by the look-ahead (as many frames as it covers at the
  * stream's rate), which the element reports in the LATENCY query; every
@@ -98,6 +99,7 @@ enum
   PROP_K_FOLLOW,
   PROP_DAMPING,
   PROP_TRIPOD,
+  PROP_AUTO_TRIPOD,
   PROP_WINDOW,
   PROP_SIGMA,
   PROP_BORDER,
@@ -150,6 +152,7 @@ static const stableflow::StabilizerSettings kDefaults;
 #define DEFAULT_K_FOLLOW kDefaults.spring.k_follow
 #define DEFAULT_DAMPING damping_from_anchor (kDefaults.spring.anchor)
 #define DEFAULT_TRIPOD kDefaults.tripod
+#define DEFAULT_AUTO_TRIPOD kDefaults.auto_tripod
 #define DEFAULT_WINDOW 0
 #define DEFAULT_SIGMA kDefaults.sigma
 #define DEFAULT_BORDER GST_STABLEFLOW_BORDER_FILL
@@ -264,6 +267,7 @@ struct _GstStableflow
   gdouble k_follow;
   GstStableflowDamping damping;
   gboolean tripod;
+  gboolean auto_tripod;
   gint window;
   gdouble sigma;
   GstStableflowBorder border;
@@ -534,6 +538,7 @@ gst_stableflow_snapshot (GstStableflow * self)
   s.spring.k_follow = self->k_follow;
   s.spring.anchor = anchor_from_damping (self->damping);
   s.tripod = self->tripod;
+  s.auto_tripod = self->auto_tripod;
   s.window = self->state->window;
   s.smoother = self->state->smoother;
   s.crop = self->crop;
@@ -1215,6 +1220,9 @@ gst_stableflow_set_property (GObject * object, guint prop_id,
     case PROP_TRIPOD:
       self->tripod = g_value_get_boolean (value);
       break;
+    case PROP_AUTO_TRIPOD:
+      self->auto_tripod = g_value_get_boolean (value);
+      break;
     case PROP_WINDOW:
       if (GST_STATE (self) > GST_STATE_READY) {
         /* The window fixes the latency and the frames held. */
@@ -1315,6 +1323,9 @@ gst_stableflow_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_TRIPOD:
       g_value_set_boolean (value, self->tripod);
+      break;
+    case PROP_AUTO_TRIPOD:
+      g_value_set_boolean (value, self->auto_tripod);
       break;
     case PROP_WINDOW:
       g_value_set_int (value, self->window);
@@ -1440,6 +1451,15 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           "followed. k, k-rotation, k-follow and damping are not used "
           "while it is on",
           DEFAULT_TRIPOD, playing));
+  g_object_class_install_property (gobject_class, PROP_AUTO_TRIPOD,
+      g_param_spec_boolean ("auto-tripod", "Auto tripod",
+          "Without tripod: a camera seen still for about 2 s (most frames "
+          "with a group of corners that did not move) is measured against "
+          "its background as with tripod, until it moves again, so that "
+          "what passes a still camera is not followed; the smoother stays "
+          "the one set. A camera that sways or drifts is not still: set "
+          "tripod for it. Off: every frame is measured frame to frame",
+          DEFAULT_AUTO_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_SMOOTHER,
       g_param_spec_enum ("smoother", "Smoother",
           "What turns the measured camera path into the output's path",
@@ -1588,6 +1608,7 @@ gst_stableflow_init (GstStableflow * self)
   self->k_follow = DEFAULT_K_FOLLOW;
   self->damping = DEFAULT_DAMPING;
   self->tripod = DEFAULT_TRIPOD;
+  self->auto_tripod = DEFAULT_AUTO_TRIPOD;
   self->window = DEFAULT_WINDOW;
   self->smoother = DEFAULT_SMOOTHER;
   self->lookahead = DEFAULT_LOOKAHEAD;

@@ -12,6 +12,7 @@ core_sources = files(
   'stableflow/path_planner.cpp',
   'stableflow/quadratic_program.cpp',
   'stableflow/scene_cut.cpp',
+  'stableflow/still_camera_cue.cpp',
   'stableflow/shake.cpp',
   'stableflow/spring_damper.cpp',
   'stableflow/stabilizer.cpp',

@@ -11,6 +11,7 @@ core_tests = [
   'test_virtual_camera',
   'test_planner',
   'test_quadratic_program',
+  'test_still_cue',
 ]
 foreach name : core_tests
   exe = executable(name, 'core' / name + '.cpp',

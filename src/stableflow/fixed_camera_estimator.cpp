@@ -115,12 +115,16 @@ MotionEstimate FixedCameraEstimator::estimate(const cv::Mat& gray) {
   if (previous_size_ != gray.size()) {
     // A new size: nothing seen before says where the background is.
     pose_ = velocity_ = Similarity();
-      tracks_.clear();
+    tracks_.clear();
   }
   build_pyramid(gray, current_pyramid_);
   if (previous_size_ == gray.size() && !tracks_.empty()) {
     track(gray.size());
+    count_still_tracks(points_, landed_, &kept_, gray.size(), result);
     result.features = static_cast<int>(tracks_.size());
+    // The pose may hold while an object hides the background: the picture
+    // goes on as long as its tracks do.
+    result.tracked = result.features >= settings_.min_inliers;
     const Candidate chosen = choose(gray.size());
     if (chosen.valid) {
       result.motion = chosen.pose - pose_;

@@ -194,6 +194,8 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
     }
     std::vector<unsigned char> mask;
     result = fit_motion(from_, to_, gray.size(), settings_, &mask);
+    result.tracked = result.valid;
+    count_still_tracks(from_, to_, nullptr, gray.size(), result);
     // The inliers, where they landed, are the next frame's corners: they
     // follow the background, and tracking them saves a corner search.  The
     // cells an object outvoted the background in are short of corners then,
@@ -211,6 +213,22 @@ MotionEstimate LkMotionEstimator::estimate(const cv::Mat& gray) {
   previous_size_ = gray.size();
   replenish_corners(gray);
   return result;
+}
+
+void count_still_tracks(const std::vector<cv::Point2f>& from,
+                        const std::vector<cv::Point2f>& to,
+                        const std::vector<unsigned char>* kept,
+                        const cv::Size& size, MotionEstimate& estimate) {
+  const CornerGrid grid(size);
+  unsigned cells = 0;  // a bit a cell: the grid has 12
+  estimate.still = 0;
+  for (size_t i = 0; i < from.size(); ++i) {
+    if ((kept && !(*kept)[i]) || !is_still_track(from[i], to[i])) continue;
+    ++estimate.still;
+    cells |= 1u << grid.cell_of(from[i]);
+  }
+  estimate.still_cells = 0;
+  for (; cells; cells &= cells - 1) ++estimate.still_cells;
 }
 
 MotionEstimate fit_similarity(const std::vector<cv::Point2f>& from,

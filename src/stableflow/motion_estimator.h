@@ -77,6 +77,23 @@ void track_points(const std::vector<cv::Mat>& from_pyramid,
                   TrackScratch& scratch, std::vector<cv::Point2f>& landed,
                   std::vector<unsigned char>& kept);
 
+// A track that moved less than this from one analysis image to the next
+// (analysis px) is still: the tracking's own noise on a fixed camera is a
+// few hundredths of a pixel, and a hand holds no camera that still for long.
+constexpr double kStillTrackMotion = 0.25;
+inline bool is_still_track(const cv::Point2f& from, const cv::Point2f& to) {
+  const cv::Point2f d = to - from;
+  return d.dot(d) < kStillTrackMotion * kStillTrackMotion;
+}
+
+// Counts the still tracks among from -> to pairs (those `kept`, if given)
+// into estimate.still and the cells of CornerGrid's default grid they lie
+// in into estimate.still_cells.
+void count_still_tracks(const std::vector<cv::Point2f>& from,
+                        const std::vector<cv::Point2f>& to,
+                        const std::vector<unsigned char>* kept,
+                        const cv::Size& size, MotionEstimate& estimate);
+
 // Appends corners to `corners` cell by cell over a grid (CornerGrid's),
 // in the cells that hold under 60% of their share of max_features, each
 // cell's quality relative to its own best corner (see the source for why);

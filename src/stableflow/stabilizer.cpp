@@ -80,11 +80,51 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
     } else if (auto* fixed = dynamic_cast<FixedCameraEstimator*>(estimator_.get())) {
       fixed->configure(e);
     }
+    if (still_estimator_) {
+      LkEstimatorSettings still = e;
+      still.fixed_camera = true;
+      static_cast<FixedCameraEstimator&>(*still_estimator_).configure(still);
+    }
   }
+  if (held_still_ && !follows_still_cue()) {
+    // The cue no longer decides: the estimator asked for resumes, from
+    // scratch (its first frame's motion is unknown, the path holds).
+    held_still_ = false;
+    estimator_->reset();
+  }
+  if (!follows_still_cue()) still_cue_.reset();
+}
+
+void Stabilizer::restart_still_cue(const cv::Mat& gray) {
+  still_cue_.reset();
+  if (!held_still_) return;
+  held_still_ = false;
+  estimator_->reset();
+  estimator_->estimate(gray);
+}
+
+void Stabilizer::follow_still_cue(const MotionEstimate& estimate,
+                                  const cv::Mat& gray) {
+  if (still_cue_.update(estimate) == held_still_) return;
+  held_still_ = still_cue_.still();
+  if (held_still_ && !still_estimator_) {
+    LkEstimatorSettings still = estimator_settings_;
+    still.fixed_camera = true;
+    still_estimator_ = estimator_for(still);
+  }
+  // The estimator taking over starts from this image: the next frame's
+  // motion is measured from it, and the still one's background is as the
+  // camera shows it now.
+  MotionEstimator& next = active_estimator();
+  next.reset();
+  next.estimate(gray);
 }
 
 void Stabilizer::reset() {
   estimator_->reset();
+  if (still_estimator_) still_estimator_->reset();
+  still_cue_.reset();
+  held_still_ = false;
   cuts_.reset();
   clock_.reset();
   camera_ = VirtualCamera();
@@ -113,8 +153,13 @@ void Stabilizer::push(const AnalysisInput& input,
       make_analysis_image(input.plane, input.order, settings_.analysis_width,
                           analysis_scratch_, gray_);
   denoise_analysis(gray_, denoised_, settings_.denoise);
-  if (discontinuous) estimator_->reset();
-  r.estimate = estimator_->estimate(denoised_);
+  if (discontinuous) {
+    estimator_->reset();
+    if (still_estimator_) still_estimator_->reset();
+  }
+  r.held_still = held_still_;
+  r.estimate = active_estimator().estimate(denoised_);
+  if (follows_still_cue()) follow_still_cue(r.estimate, denoised_);
   r.estimate_seconds = seconds_since(start);
   if (r.estimate.valid) {
     r.estimate.motion.dx *= factor;
@@ -129,13 +174,13 @@ void Stabilizer::push(const AnalysisInput& input,
   r.measured_path = measured_path_;
   // A new scene owes nothing to the old one's path: pop() starts the first
   // pass afresh there and keeps the Gaussian to one side of the cut.
-  // The fixed camera's estimator leaves a frame's motion unknown while its
-  // tracks go on (an object hides the background, the pose holds): a cut
-  // is a picture whose tracks are lost, and there they are not.
-  const bool tracked =
-      r.estimate.valid || (settings_.tripod &&
-                           r.estimate.features >= estimator_settings_.min_inliers);
-  r.scene_cut = cuts_.update(denoised_, tracked);
+  // A cut is a picture whose tracks are lost, not one whose motion is
+  // unknown (the fixed camera's pose holds while an object hides the
+  // background).
+  r.scene_cut =
+      cuts_.update(denoised_, r.estimate.valid || r.estimate.tracked);
+  // A new scene may be another camera: the cue learns it afresh.
+  if (r.scene_cut && follows_still_cue()) restart_still_cue(denoised_);
   r.step_seconds = clock_.step(timestamp);
   frames_.push_back(r);
 }

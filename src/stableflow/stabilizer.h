@@ -18,6 +18,7 @@
 #include "path_planner.h"
 #include "scene_cut.h"
 #include "spring_damper.h"
+#include "still_camera_cue.h"
 #include "types.h"
 #include "virtual_camera.h"
 
@@ -80,6 +81,12 @@ struct StabilizerSettings {
   // following the camera, whatever the frequency of the motion; `spring`
   // is not used (see tripod_spring()).
   bool tripod = false;
+  // Without `tripod`: a camera found still (still_camera_cue.h: most frames
+  // of the last 2 s have a group of corners that did not move) is measured
+  // against its background as in the tripod mode, until it moves again, so
+  // that a bus passing a fixed camera is not followed.  The smoother stays
+  // the one asked for.  Off, every frame is measured frame to frame.
+  bool auto_tripod = true;
 
   int radius() const { return window > 1 ? (window - 1) / 2 : 0; }
 };
@@ -141,6 +148,21 @@ class Stabilizer {
 
  private:
   void trim_history();
+  // The estimator that measures the next frame.
+  MotionEstimator& active_estimator() {
+    return held_still_ ? *still_estimator_ : *estimator_;
+  }
+  // auto_tripod: whether the cue may switch estimators (the stabilizer's
+  // own, not one the tripod mode or the constructor fixed).
+  bool follows_still_cue() const {
+    return settings_.auto_tripod && !settings_.tripod && own_estimator_;
+  }
+  // Feeds the cue this frame's estimate; where it changes its mind, the
+  // other estimator starts from this frame, so no frame's motion is lost.
+  void follow_still_cue(const MotionEstimate& estimate, const cv::Mat& gray);
+  // At a scene cut: the cue forgets, and the frame-to-frame estimator
+  // measures from this image on.
+  void restart_still_cue(const cv::Mat& gray);
   // The Gaussian pass at frames_[i]: the measured path averaged over the
   // frames of its own scene in the window.
   Similarity smooth_at(size_t i) const;
@@ -186,6 +208,11 @@ class Stabilizer {
   // one given to the constructor, which the settings do not replace.
   bool own_estimator_ = false;
   LkEstimatorSettings estimator_settings_;
+  // auto_tripod: the fixed camera's estimator, made when the cue first
+  // finds the camera still, and measuring while it stays still (held_still_).
+  std::unique_ptr<MotionEstimator> still_estimator_;
+  StillCameraCue still_cue_;
+  bool held_still_ = false;
   FrameClock clock_;
   VirtualCamera camera_;
   SceneCutDetector cuts_;

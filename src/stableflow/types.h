@@ -57,7 +57,15 @@ struct MotionEstimate {
   Similarity motion;     // maps previous-frame points to this frame's points
   int features = 0;      // corners tracked (after the forward-backward check)
   int inliers = 0;       // RANSAC inliers: the confidence of the estimate
+  int still = 0;         // tracks that moved under kStillTrackMotion
+                         // (motion_estimator.h) since the previous image
+  int still_cells = 0;   // of the 12 cells of a 4 x 3 grid over the
+                         // previous image, those holding a still track
   bool valid = false;    // false: too few inliers, motion unknown
+  // The previous picture's tracks went on into this one, whether or not
+  // they told the motion (a fixed camera's pose may hold while an object
+  // hides its background): false, and the picture may be a new scene.
+  bool tracked = false;
 };
 
 // Everything the stabilizer decided about one frame, for the warp and for
@@ -76,6 +84,9 @@ struct FrameResult {
   double step_seconds = 0.0;  // time since the previous frame (frame clock)
   bool scene_cut = false;    // a new scene starts here: the path restarts
   bool discontinuous = false;  // pushed as not following the frame before
+  // The camera was found still (StabilizerSettings::auto_tripod) and this
+  // frame measured against its background, as with the tripod mode.
+  bool held_still = false;
   double estimate_seconds = 0.0;  // wall time spent estimating this frame
   double smooth_seconds = 0.0;    // wall time of both smoothing passes
 };

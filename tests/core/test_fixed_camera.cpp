@@ -9,6 +9,7 @@
 
 #include "check.h"
 #include "stableflow/fixed_camera_estimator.h"
+#include "stableflow/stabilizer.h"
 #include "stableflow/synthetic_scene.h"
 
 using namespace stableflow;
@@ -145,6 +146,110 @@ TEST(a_moving_object_over_a_faint_background_leaves_the_camera_still) {
   }
   std::printf("  pose off still by %.3f px at most\n", worst);
   CHECK(worst < 0.2);
+}
+
+// The stabilizer at its defaults (the plan; auto_tripod on) over the
+// generated views: every frame's result.
+template <typename Camera, typename ObjectX>
+std::vector<FrameResult> stabilize_views(int frames, bool auto_tripod,
+                                         Camera camera, ObjectX object_x) {
+  const Scene scene = make_scene();
+  StabilizerSettings settings;
+  settings.smoother = Smoother::kPlan;
+  settings.auto_tripod = auto_tripod;
+  Stabilizer stabilizer(kSize.width, kSize.height, settings);
+  std::vector<FrameResult> out;
+  for (int t = 0; t < frames; ++t) {
+    const cv::Mat frame = view(scene, camera(t), object_x(t));
+    stabilizer.push({frame, PixelOrder::kGray}, t / 30.0);
+    while (auto r = stabilizer.pop()) out.push_back(*r);
+  }
+  while (auto r = stabilizer.pop(true)) out.push_back(*r);
+  return out;
+}
+
+// The output's motion a frame from `first` on: the change of the
+// correction at the frame's centre (on a still camera, all of it is added).
+double correction_change(const std::vector<FrameResult>& out, size_t first) {
+  double sum = 0;
+  for (size_t i = first + 1; i < out.size(); ++i)
+    sum += std::hypot(out[i].correction.dx - out[i - 1].correction.dx,
+                      out[i].correction.dy - out[i - 1].correction.dy);
+  return sum / (out.size() - first - 1);
+}
+
+// A still camera, and after a second an object enters and crosses until
+// it covers over half the view: untold (no tripod), the stabilizer finds
+// the camera still within the cue's window (25 frames) and adds nothing
+// while the object passes.  Without the cue it follows the object: the
+// measure sees that.
+TEST(an_untold_still_camera_is_held_while_an_object_covers_half_the_view) {
+  const auto still = [](int) { return Similarity(); };
+  const auto crossing = [](int t) { return t < 30 ? 1000.0 : 480.0 - 2.5 * (t - 30); };
+  const std::vector<FrameResult> held = stabilize_views(150, true, still, crossing);
+  const std::vector<FrameResult> followed = stabilize_views(150, false, still, crossing);
+  int first_held = -1;
+  for (const FrameResult& r : held)
+    if (r.held_still) { first_held = static_cast<int>(r.index); break; }
+  const double added = correction_change(held, 30);
+  const double added_without = correction_change(followed, 30);
+  std::printf("  held from frame %d; correction change %.4f px a frame "
+              "(without the cue %.3f)\n", first_held, added, added_without);
+  CHECK(first_held > 0 && first_held <= 30);
+  CHECK_LT(added, 0.01);
+  CHECK(added_without > 0.05);
+}
+
+// A camera that moves is never taken for a still one: a hand's shake
+// (sways of 0.4 s and 1.3 s, a few px) with the object crossing.
+TEST(a_shaking_camera_is_never_taken_for_a_still_one) {
+  const auto shaking = [](int t) {
+    Similarity c;
+    c.dx = 4.0 * std::sin(2 * 3.14159265358979 * t / 12.0) +
+           2.0 * std::sin(2 * 3.14159265358979 * t / 40.0);
+    c.dy = 3.0 * std::sin(2 * 3.14159265358979 * t / 17.0);
+    return c;
+  };
+  const std::vector<FrameResult> out = stabilize_views(
+      120, true, shaking, [](int t) { return 400.0 - 2.0 * t; });
+  int held = 0;
+  for (const FrameResult& r : out) held += r.held_still;
+  std::printf("  frames held still: %d of %zu\n", held, out.size());
+  CHECK(held == 0);
+}
+
+// Taken for still, a camera that starts to pan slowly (0.15 px a frame,
+// under the cue's still motion) or then shakes is measured all the while:
+// the measured path stays on the rendered camera's, across the switch back
+// to frame-to-frame measuring.
+TEST(a_held_camera_that_starts_to_move_is_measured_across_the_switch) {
+  const auto moving = [](int t) {
+    Similarity c;
+    if (t >= 40) c.dx = 0.15 * (t - 40);  // a slow pan ...
+    if (t >= 100) {                        // ... then a hand's shake
+      const double u = t - 100;
+      c.dx += 4.0 * std::sin(2 * 3.14159265358979 * u / 12.0);
+      c.dy = 3.0 * std::sin(2 * 3.14159265358979 * u / 17.0);
+    }
+    return c;
+  };
+  const std::vector<FrameResult> out =
+      stabilize_views(150, true, moving, [](int) { return 1000.0; });
+  int held_at_60 = out.size() > 60 && out[60].held_still;
+  int released = -1;
+  double worst = 0;
+  for (const FrameResult& r : out) {
+    if (released < 0 && r.index > 60 && !r.held_still)
+      released = static_cast<int>(r.index);
+    const Similarity truth = moving(static_cast<int>(r.index)) - moving(0);
+    worst = std::max(worst, std::hypot(r.measured_path.dx - truth.dx,
+                                       r.measured_path.dy - truth.dy));
+  }
+  std::printf("  held at frame 60: %d; released at frame %d; measured path "
+              "off the camera's by %.3f px at most\n", held_at_60, released, worst);
+  CHECK(held_at_60 == 1);
+  CHECK(released > 100 && released <= 112);
+  CHECK_LT(worst, 0.5);
 }
 
 TEST_MAIN()
