@@ -6,7 +6,8 @@
 //       --rotation (peak degrees) --low-hz --high-hz --pan-speed (px/s)
 //       --sway (peak px of a 0.5-2 Hz sway on top of the shake)
 //       --object 0|1 --object-side (share of the height)
-// Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1 --window --sigma
+// Stabilizer: --k --k-rotation --k-follow --damping intent|path|rest --tripod 0|1
+//       --auto-tripod 0|1 (default 1) --window --sigma
 //       --max-shift --max-angle --analysis-width --max-features --border zoom|fill|crop|black|replicate
 //       --model translation|rigid|similarity
 //       --smoother physics|plan --crop (share given up) --cutoff-hz
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
   s.spring.k_rotation = o.num("k-rotation", s.spring.k_rotation);
   s.spring.k_follow = o.num("k-follow", s.spring.k_follow);
   s.tripod = o.num("tripod", 0) != 0;
+  s.auto_tripod = o.num("auto-tripod", 1) != 0;
   const std::string damping = o.str("damping", "intent");
   s.spring.anchor = damping == "rest"   ? DamperAnchor::kRest
                      : damping == "path" ? DamperAnchor::kPath

@@ -17,8 +17,8 @@ struct StillCueSettings {
   int min_still_tracks = 6;
   double min_still_share = 0.1;
   // ... and a still background when they lie in this many of the 12 cells
-  // (MotionEstimate::still_cells): a third of the picture.  A dashboard or a
-  // bonnet in view of a moving car is a still group, not a background.
+  // (MotionEstimate::still_cells): a third of the picture.  The far scene
+  // ahead of a car driving straight is a still group, not a background.
   int min_background_cells = 4;
   // The camera is taken to be still once this share of the last `window`
   // frames showed a still background (about 2 s at 25 frames a second) ...

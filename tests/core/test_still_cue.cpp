@@ -32,7 +32,7 @@ TEST(a_still_background_holds_after_the_window) {
   CHECK(at == StillCueSettings().window);
 }
 
-// A dashboard in a moving car's view: a still group, in 3 cells.
+// The far scene ahead of a car driving straight: a still group, in 3 cells.
 TEST(a_still_group_in_a_corner_of_the_view_never_holds) {
   StillCameraCue cue;
   CHECK(held_after(cue, frame_with(40, 3), 300) == 0);

@@ -1155,6 +1155,66 @@ GST_START_TEST (test_the_tripod_mode_holds_a_swaying_mast_still)
 
 GST_END_TEST;
 
+/* A still camera, and from frame 30 an object as large as half the view
+ * crossing it at 2.5 px a frame. */
+static Pictures
+still_camera_with_crossing_object (const GstVideoInfo * info, guint n)
+{
+  static const cv::Mat object = stableflow::make_texture (cv::Size (160, 240),
+      12);
+  const cv::Mat background = view_of (scene (), stableflow::Similarity (), info);
+  const cv::Rect view (0, 0, background.cols, background.rows);
+  Pictures p;
+  for (guint i = 0; i < n; ++i) {
+    cv::Mat picture = background.clone ();
+    const int x = i < 30 ? view.width : (int) (view.width - 2.5 * (i - 30));
+    const cv::Rect at = cv::Rect (x, 0, object.cols, object.rows) & view;
+    if (at.area () > 0)
+      object (at - cv::Point (x, 0)).copyTo (picture (at));
+    p.push_back (picture);
+  }
+  return p;
+}
+
+GST_START_TEST (test_an_untold_still_camera_is_held_while_an_object_crosses)
+{
+  GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
+  const guint n = 110;
+  const Pictures pictures = still_camera_with_crossing_object (&info, n);
+  const gchar *settings[2] = { "", "auto-tripod=false" };
+  for (int run = 0; run < 2; ++run) {
+    GstHarness *h = harness_for (&info, settings[run]);
+    std::vector < GstBuffer * >out = stabilize_pictures (h, &info, pictures);
+    guint held = 0;
+    double change = 0.0;
+    for (guint i = 30; i < n; ++i) {
+      held += int_figure (out[i], "held-still");
+      change += std::hypot (figure (out[i], "correction-dx") -
+          figure (out[i - 1], "correction-dx"),
+          figure (out[i], "correction-dy") - figure (out[i - 1],
+              "correction-dy"));
+    }
+    change /= n - 30;
+    GST_INFO ("%s: %u of %u frames held, correction change %.4f px a frame",
+        settings[run], held, n - 30, change);
+    if (run == 0) {
+      /* The camera did not move: nothing may be added while it is held. */
+      fail_unless_equals_int (held, n - 30);
+      fail_unless (change < 0.01, "correction change %.4f px a frame", change);
+    } else {
+      /* Frame to frame, the object is followed: the measure sees it
+       * (measured: 0.44 px a frame). */
+      fail_unless_equals_int (held, 0);
+      fail_unless (change > 0.05, "correction change %.4f px a frame",
+          change);
+    }
+    unref_all (out);
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_featureless_frames_keep_the_correction_continuous)
 {
   GstVideoInfo info = video_info (GST_VIDEO_FORMAT_GRAY8, 320, 240);
@@ -1389,6 +1449,7 @@ GST_START_TEST (test_every_property_changes_while_streaming)
     {"k-follow", "0", "1000"},
     {"damping", "path", "rest"},
     {"tripod", "true", "false"},
+    {"auto-tripod", "false", "true"},
     {"border", "black", "replicate"},
     {"border", "crop", "black"},
     {"border", "fill", "zoom"},
@@ -1944,6 +2005,8 @@ stableflow_suite (void)
   tcase_add_test (tc, test_out_of_range_values_are_refused);
   tcase_add_test (tc, test_still_camera_passes_unchanged);
   tcase_add_test (tc, test_the_tripod_mode_holds_a_swaying_mast_still);
+  tcase_add_test (tc,
+      test_an_untold_still_camera_is_held_while_an_object_crosses);
   tcase_add_test (tc, test_the_zoom_covers_every_correction);
   tcase_add_test (tc, test_the_default_fills_what_the_zoom_leaves_uncovered);
   tcase_add_test (tc, test_the_lookahead_is_the_same_time_at_any_rate);
