@@ -56,6 +56,10 @@ constexpr double kVelocityRate = 0.1;
 // and with 50 tracks a move of 0.8 of the residuals' spread passes.
 constexpr double kSignificance = 10.0;
 
+// Frames from one corner search to the next, while the tracks are at
+// least kReplenishShare (motion_estimator.h) of max_features.
+constexpr int kSearchEvery = 2;
+
 cv::Point2f image_centre(const cv::Size& size) {
   return {(size.width - 1) * 0.5f, (size.height - 1) * 0.5f};
 }
@@ -95,6 +99,7 @@ FixedCameraEstimator::FixedCameraEstimator(const LkEstimatorSettings& settings)
 void FixedCameraEstimator::reset() {
   pose_ = velocity_ = Similarity();
   tracks_.clear();
+  frames_since_search_ = 0;
   previous_size_ = cv::Size();
   previous_pyramid_.clear();
 }
@@ -393,6 +398,13 @@ void FixedCameraEstimator::update_tracks(const Similarity& pose,
 // New corners where the cells are short of them, each at home where the
 // current pose takes it back to.
 void FixedCameraEstimator::seed_corners(const cv::Mat& gray) {
+  // A still camera's cells keep their corners, and the search is a large
+  // part of the estimate's cost: every other frame, unless the tracks thin
+  // out (docs/benchmarks.md, "A still camera found without being told").
+  if (++frames_since_search_ < kSearchEvery &&
+      tracks_.size() >= kReplenishShare * settings_.max_features)
+    return;
+  frames_since_search_ = 0;
   points_.clear();
   for (const Track& t : tracks_) points_.push_back(t.at);
   const size_t old = points_.size();

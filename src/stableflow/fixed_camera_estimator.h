@@ -87,6 +87,7 @@ class FixedCameraEstimator final : public MotionEstimator {
   TrackScratch scratch_;
   cv::Mat mask_;
   CornerSearch search_;
+  int frames_since_search_ = 0;
 };
 
 // The point a similarity about `centre` takes p to, and back.

@@ -15,9 +15,6 @@ constexpr int kPyramidLevels = 3;
 // of the frame's width) and costs 40% less than 15x15, with the same
 // residual jitter on the synthetic clips (docs/benchmarks.md).
 const cv::Size kLkWindow(11, 11);
-// A cell's corners are topped up when fewer than this share of its part
-// of max_features remain.
-constexpr double kReplenishShare = 0.6;
 // A cell whose best corner is under this share of the frame's best is
 // taken for flat and gets none.
 constexpr double kCellFloor = 0.002;

@@ -77,6 +77,10 @@ void track_points(const std::vector<cv::Mat>& from_pyramid,
                   TrackScratch& scratch, std::vector<cv::Point2f>& landed,
                   std::vector<unsigned char>& kept);
 
+// Corners are topped up when fewer than this share of max_features (or of
+// a cell's part of it) remain.
+constexpr double kReplenishShare = 0.6;
+
 // A track that moved less than this from one analysis image to the next
 // (analysis px) is still: the tracking's own noise on a fixed camera is a
 // few hundredths of a pixel, and a hand holds no camera that still for long.

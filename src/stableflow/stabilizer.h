@@ -81,8 +81,9 @@ struct StabilizerSettings {
   // following the camera, whatever the frequency of the motion; `spring`
   // is not used (see tripod_spring()).
   bool tripod = false;
-  // Without `tripod`: a camera found still (still_camera_cue.h: most frames
-  // of the last 2 s have a group of corners that did not move) is measured
+  // Without `tripod`: a camera found still (still_camera_cue.h: most of the
+  // last 15 frames show corners that did not move over a third of the
+  // picture) is measured
   // against its background as in the tripod mode, until it moves again, so
   // that a bus passing a fixed camera is not followed.  The smoother stays
   // the one asked for.  Off, every frame is measured frame to frame.

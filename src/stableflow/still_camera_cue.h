@@ -21,8 +21,10 @@ struct StillCueSettings {
   // ahead of a car driving straight is a still group, not a background.
   int min_background_cells = 4;
   // The camera is taken to be still once this share of the last `window`
-  // frames showed a still background (about 2 s at 25 frames a second) ...
-  int window = 25;
+  // frames showed a still background (half a second at 30 frames a second;
+  // 25 frames held box.mp4 10 frames later, and it was followed meanwhile:
+  // 0.012 px a frame of correction change against 0.008) ...
+  int window = 15;
   double hold_share = 0.9;
   // ... and to move again once under `release_share` of the last
   // `release_window` frames show a still group: an object may hide most of

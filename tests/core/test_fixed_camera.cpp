@@ -180,7 +180,7 @@ double correction_change(const std::vector<FrameResult>& out, size_t first) {
 
 // A still camera, and after a second an object enters and crosses until
 // it covers over half the view: untold (no tripod), the stabilizer finds
-// the camera still within the cue's window (25 frames) and adds nothing
+// the camera still within the cue's window (15 frames) and adds nothing
 // while the object passes.  Without the cue it follows the object: the
 // measure sees that.
 TEST(an_untold_still_camera_is_held_while_an_object_covers_half_the_view) {
