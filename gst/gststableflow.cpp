@@ -32,7 +32,8 @@
  * showed there (`border`).  `tripod` holds a fixed camera's view still
  * instead, measuring the camera against its background, so that what moves
  * through the view is not followed.  Without it, a camera seen still for
- * half a second is measured that way until it moves (`auto-tripod`).
+ * half a second (15 frames) is measured that way until it moves
+ * (`auto-tripod`).
  *
  * Output lags input by the look-ahead (as many frames as it covers at the
  * stream's rate), which the element reports in the LATENCY query; every
@@ -1453,9 +1454,9 @@ gst_stableflow_class_init (GstStableflowClass * klass)
           DEFAULT_TRIPOD, playing));
   g_object_class_install_property (gobject_class, PROP_AUTO_TRIPOD,
       g_param_spec_boolean ("auto-tripod", "Auto tripod",
-          "Without tripod: a camera seen still for 15 frames (14 of the "
-          "last 15 with corners that did not move over a third of "
-          "the picture) is measured against "
+          "Without tripod: a camera seen still in 14 of the last 15 frames "
+          "(corners that did not move over a third of the picture) is "
+          "measured against "
           "its background as with tripod, until it moves again, so that "
           "what passes a still camera is not followed; the smoother stays "
           "the one set. A camera that sways or drifts is not still: set "
