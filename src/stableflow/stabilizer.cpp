@@ -32,6 +32,12 @@ std::unique_ptr<MotionEstimator> estimator_for(const LkEstimatorSettings& e) {
   return std::make_unique<LkMotionEstimator>(e);
 }
 
+// The same settings for the fixed camera's estimator (auto_tripod's).
+LkEstimatorSettings fixed_camera_settings(LkEstimatorSettings e) {
+  e.fixed_camera = true;
+  return e;
+}
+
 }  // namespace
 
 SpringSettings tripod_spring() {
@@ -80,11 +86,9 @@ void Stabilizer::update_settings(const StabilizerSettings& settings) {
     } else if (auto* fixed = dynamic_cast<FixedCameraEstimator*>(estimator_.get())) {
       fixed->configure(e);
     }
-    if (still_estimator_) {
-      LkEstimatorSettings still = e;
-      still.fixed_camera = true;
-      static_cast<FixedCameraEstimator&>(*still_estimator_).configure(still);
-    }
+    if (still_estimator_)
+      static_cast<FixedCameraEstimator&>(*still_estimator_)
+          .configure(fixed_camera_settings(e));
   }
   if (held_still_ && !follows_still_cue()) {
     // The cue no longer decides: the estimator asked for resumes, from
@@ -107,11 +111,8 @@ void Stabilizer::follow_still_cue(const MotionEstimate& estimate,
                                   const cv::Mat& gray) {
   if (still_cue_.update(estimate) == held_still_) return;
   held_still_ = still_cue_.still();
-  if (held_still_ && !still_estimator_) {
-    LkEstimatorSettings still = estimator_settings_;
-    still.fixed_camera = true;
-    still_estimator_ = estimator_for(still);
-  }
+  if (held_still_ && !still_estimator_)
+    still_estimator_ = estimator_for(fixed_camera_settings(estimator_settings_));
   // The estimator taking over starts from this image: the next frame's
   // motion is measured from it, and the still one's background is as the
   // camera shows it now.
